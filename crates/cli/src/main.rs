@@ -1,0 +1,2 @@
+//! The `t2t` command line.
+fn main() {}
