@@ -45,6 +45,8 @@ impl fmt::Debug for dyn ExternalFunction {
     }
 }
 
+type ValueFn = Box<dyn Fn(&[f64]) -> f64 + Send + Sync>;
+
 /// An [`ExternalFunction`] built from closures: the quickest way to wrap a plain Rust function.
 ///
 /// ```
@@ -60,7 +62,7 @@ impl fmt::Debug for dyn ExternalFunction {
 pub struct FnExternal {
     name: String,
     arity: usize,
-    value: Box<dyn Fn(&[f64]) -> f64 + Send + Sync>,
+    value: ValueFn,
     partials: Vec<Option<Arc<dyn ExternalFunction>>>,
 }
 
@@ -74,7 +76,12 @@ impl FnExternal {
         partials: Vec<Option<Arc<dyn ExternalFunction>>>,
     ) -> Self {
         assert_eq!(partials.len(), arity, "one partial per argument");
-        Self { name: name.into(), arity, value: Box::new(value), partials }
+        Self {
+            name: name.into(),
+            arity,
+            value: Box::new(value),
+            partials,
+        }
     }
 }
 

@@ -14,5 +14,49 @@
 //! **Entry points:** [`Arena`] to build expressions, [`Arena::diff`] / [`Arena::time_derivative`],
 //! [`parse::parse_expr`] / [`parse::parse_equation`], [`ProgramBuilder`] to compile.
 
+mod arena;
+mod diff;
+mod display;
 mod external;
+pub mod parse;
+mod program;
+mod table;
+
+pub use arena::{
+    eval_binary, eval_unary, Arena, Binary, ExprId, FuncId, Node, RelOp, SymId, Unary,
+};
+pub use diff::DiffError;
 pub use external::{max_partial_error, ExternalFunction, FnExternal};
+pub use program::{EvalContext, Program, ProgramError, RelationTable, Slot, Workspace};
+pub use table::{Extrapolation, Table1D, Table2D, TableError};
+
+/// The closest name to `name` among `candidates` by edit distance, if one is close enough to be a
+/// plausible typo (distance at most a third of the name's length, and at least 1).
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let limit = (name.chars().count() / 3).max(1);
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(name, c), c))
+        .filter(|&(d, _)| d <= limit)
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, c)| c)
+}
+
+/// Levenshtein distance between two strings (by chars).
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    let mut cur = vec![0; b.len() + 1];
+    for (i, ca) in a.chars().enumerate() {
+        cur[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    prev[b.len()]
+}
