@@ -6,3 +6,36 @@
 //!
 //! **Never:** touches expressions, names, files or numerics; it sees only integer ids and
 //! incidence lists, so every algorithm here is testable on hand-made graphs.
+//!
+//! Every algorithm is iterative (no recursion) and near-linear in the number of incidence
+//! entries; see each function's doc comment for its complexity, and `docs/structure.md` for the
+//! papers and a worked example (the index-3 pendulum).
+
+mod blt;
+mod dm;
+mod error;
+mod ids;
+mod incidence;
+mod matching;
+pub mod verify;
+
+pub use blt::{blt, dependency_graph, Block, Blt};
+pub use dm::{
+    dulmage_mendelsohn, over_determined_subset, smallest_offending_subset, under_determined_subset,
+    DmDecomposition, Offending, OffendingKind,
+};
+pub use error::{Result, StructureError};
+pub use ids::{EqId, VarId, MAX_IDS};
+pub use incidence::{Incidence, IncidenceBuilder, Transpose};
+pub use matching::{maximum_matching, MatchOptions, Matching};
+
+/// Placeholder until the tearing module lands.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct TearingResult {
+    /// Tear variables.
+    pub tear_vars: Vec<VarId>,
+    /// Residual equations.
+    pub residuals: Vec<EqId>,
+    /// Assignments.
+    pub assignments: Vec<(EqId, VarId)>,
+}

@@ -1,0 +1,196 @@
+//! Invariant checkers (cranelift-style verifiers). Cheap enough (`O(E + n)`) to call from the
+//! compiler in debug builds; every algorithm's tests use them.
+
+use crate::error::{Result, StructureError};
+use crate::{Blt, EqId, Incidence, Matching, TearingResult, VarId};
+
+fn fail<T>(msg: String) -> Result<T> {
+    Err(StructureError::Verify(msg))
+}
+
+/// Check that `m` is a valid matching for `inc`: sizes agree, both tables are mutually inverse,
+/// and every matched pair is an entry of the incidence. `O(E + n)`.
+pub fn verify_matching(inc: &Incidence, m: &Matching) -> Result<()> {
+    if m.n_eqs() != inc.n_eqs() || m.n_vars() != inc.n_vars() {
+        return Err(StructureError::InvalidMatching(format!(
+            "matching is {}x{}, incidence is {}x{}",
+            m.n_eqs(),
+            m.n_vars(),
+            inc.n_eqs(),
+            inc.n_vars()
+        )));
+    }
+    for (e, v) in m.eq_to_var().iter().enumerate() {
+        let e = EqId::from_idx(e);
+        if let Some(v) = *v {
+            if m.eq_of(v) != Some(e) {
+                return Err(StructureError::InvalidMatching(format!(
+                    "{e}->{v} but {v}->{:?}",
+                    m.eq_of(v)
+                )));
+            }
+            if !inc.contains(e, v) {
+                return Err(StructureError::InvalidMatching(format!(
+                    "{e} matched to {v} which it does not contain"
+                )));
+            }
+        }
+    }
+    for (v, e) in m.var_to_eq().iter().enumerate() {
+        let v = VarId::from_idx(v);
+        if let Some(e) = *e {
+            if m.var_of(e) != Some(v) {
+                return Err(StructureError::InvalidMatching(format!(
+                    "{v}->{e} but {e}->{:?}",
+                    m.var_of(e)
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Check that `m` is valid and maximum (no augmenting path from an unmatched equation to an
+/// unmatched allowed variable), by one alternating BFS. `O(E + n)`.
+pub fn verify_maximum(inc: &Incidence, m: &Matching, allowed: Option<&[bool]>) -> Result<()> {
+    verify_matching(inc, m)?;
+    if let Some(a) = allowed {
+        if a.len() != inc.n_vars() {
+            return Err(StructureError::LengthMismatch {
+                what: "allowed_vars",
+                expected: inc.n_vars(),
+                got: a.len(),
+            });
+        }
+        for (v, e) in m.var_to_eq().iter().enumerate() {
+            if e.is_some() && !a[v] {
+                return fail(format!("disallowed {} is matched", VarId::from_idx(v)));
+            }
+        }
+    }
+    crate::dm::over_reach(inc, m, allowed, None).map(|_| ())
+}
+
+/// Check that `b` is a BLT order for `(inc, m)`: every matched equation appears in exactly one
+/// block, each block's `vars` are the matched variables of its `eqs`, and every equation uses
+/// only variables computed in its own or an earlier block (or unmatched variables). Only
+/// topological validity is checked, not that blocks are minimal. `O(E + n)`.
+pub fn verify_blt(inc: &Incidence, m: &Matching, b: &Blt) -> Result<()> {
+    verify_matching(inc, m)?;
+    let block_of = b.block_of_eq(inc.n_eqs());
+    let mut seen = vec![false; inc.n_eqs()];
+    for (bi, block) in b.blocks().enumerate() {
+        if block.eqs.len() != block.vars.len() || block.is_empty() {
+            return fail(format!("block {bi} malformed"));
+        }
+        for (&e, &v) in block.eqs.iter().zip(block.vars) {
+            inc.check_eq(e)?;
+            if std::mem::replace(&mut seen[e.idx()], true) {
+                return fail(format!("{e} appears twice"));
+            }
+            if m.var_of(e) != Some(v) {
+                return fail(format!(
+                    "block {bi}: {e} listed with {v}, matched to {:?}",
+                    m.var_of(e)
+                ));
+            }
+        }
+    }
+    for e in inc.eqs() {
+        if m.var_of(e).is_some() && !seen[e.idx()] {
+            return fail(format!("matched {e} missing from BLT"));
+        }
+        let be = block_of[e.idx()];
+        if be == u32::MAX {
+            continue;
+        }
+        for &v in inc.vars(e) {
+            if let Some(f) = m.eq_of(v) {
+                let bf = block_of[f.idx()];
+                if bf > be {
+                    return fail(format!(
+                        "{e} (block {be}) uses {v} computed by {f} in later block {bf}"
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Check a tearing result for the block `(eqs, vars)` of `inc`:
+/// * tear vars, assigned vars partition `vars`; assigned eqs and residuals partition `eqs`;
+/// * each assignment `(e, v)` has `v` solvable in `e`, and every other block variable of `e` is
+///   a tear variable or assigned by an earlier assignment;
+/// * `#residuals == #tears` when the block is square.
+///
+/// `O(entries of the block + n_vars)`.
+pub fn verify_tearing(
+    inc: &Incidence,
+    eqs: &[EqId],
+    vars: &[VarId],
+    t: &TearingResult,
+) -> Result<()> {
+    const NOT_IN: u8 = 0;
+    const PENDING: u8 = 1;
+    const KNOWN: u8 = 2;
+    let mut state = vec![NOT_IN; inc.n_vars()];
+    for &v in vars {
+        inc.check_var(v)?;
+        if state[v.idx()] != NOT_IN {
+            return fail(format!("{v} listed twice in block"));
+        }
+        state[v.idx()] = PENDING;
+    }
+    let mut eq_used = rustc_hash::FxHashMap::default();
+    for &e in eqs {
+        inc.check_eq(e)?;
+        if eq_used.insert(e, false).is_some() {
+            return fail(format!("{e} listed twice in block"));
+        }
+    }
+    for &v in &t.tear_vars {
+        if state.get(v.idx()) != Some(&PENDING) {
+            return fail(format!("tear var {v} not a (fresh) block variable"));
+        }
+        state[v.idx()] = KNOWN;
+    }
+    for &(e, v) in &t.assignments {
+        match eq_used.get_mut(&e) {
+            Some(u) if !*u => *u = true,
+            _ => return fail(format!("assignment uses {e}: not in block or used twice")),
+        }
+        if state.get(v.idx()) != Some(&PENDING) {
+            return fail(format!("{v} assigned but not a pending block variable"));
+        }
+        if !inc.is_solvable(e, v) {
+            return fail(format!("{e} is not solvable for {v}"));
+        }
+        for &w in inc.vars(e) {
+            if w != v && state[w.idx()] == PENDING {
+                return fail(format!("{e} computes {v} but needs {w}, not yet known"));
+            }
+        }
+        state[v.idx()] = KNOWN;
+    }
+    for &r in &t.residuals {
+        match eq_used.get_mut(&r) {
+            Some(u) if !*u => *u = true,
+            _ => return fail(format!("residual {r}: not in block or used twice")),
+        }
+    }
+    if let Some((e, _)) = eq_used.iter().find(|(_, u)| !**u) {
+        return fail(format!("{e} neither assigned nor residual"));
+    }
+    if let Some(&v) = vars.iter().find(|v| state[v.idx()] != KNOWN) {
+        return fail(format!("{v} neither torn nor assigned"));
+    }
+    if eqs.len() == vars.len() && t.residuals.len() != t.tear_vars.len() {
+        return fail(format!(
+            "square block with {} residuals but {} tear vars",
+            t.residuals.len(),
+            t.tear_vars.len()
+        ));
+    }
+    Ok(())
+}
