@@ -1,0 +1,1121 @@
+//! Conversion of the spanned value tree into the typed schema, with local checks.
+
+use crate::diag::{codes, did_you_mean, Code, Diagnostic};
+use crate::schema::*;
+use crate::span::{FileId, Span, Spanned};
+use crate::syntax::{SField, SKind, SVal};
+
+/// Fields of `Model(...)`.
+pub const MODEL_FIELDS: &[&str] = &[
+    "doc",
+    "parameters",
+    "components",
+    "connections",
+    "ports",
+    "types",
+    "initial_equations",
+    "steady_state",
+    "experiment",
+];
+/// Fields of a component.
+pub const COMPONENT_FIELDS: &[&str] = &[
+    "type",
+    "file",
+    "params",
+    "start",
+    "fixed",
+    "state_select",
+    "doc",
+];
+/// Fields of a user-defined type.
+pub const TYPE_FIELDS: &[&str] = &[
+    "doc",
+    "ports",
+    "parameters",
+    "variables",
+    "equations",
+    "initial_equations",
+];
+/// Fields of a user-type port.
+pub const PORT_FIELDS: &[&str] = &["domain", "medium", "doc"];
+/// Fields of a user-type parameter.
+pub const PARAM_FIELDS: &[&str] = &["default", "unit", "min", "max", "doc"];
+/// Fields of a user-type variable.
+pub const VAR_FIELDS: &[&str] = &[
+    "start",
+    "unit",
+    "fixed",
+    "state_select",
+    "nominal",
+    "min",
+    "max",
+    "doc",
+];
+/// Fields of `experiment`.
+pub const EXPERIMENT_FIELDS: &[&str] = &[
+    "start_time",
+    "stop_time",
+    "rtol",
+    "atol",
+    "output_interval",
+    "max_step",
+    "solver",
+];
+
+/// True if `s` is an identifier `[A-Za-z_][A-Za-z0-9_]*`.
+pub fn is_identifier(s: &str) -> bool {
+    let mut c = s.chars();
+    matches!(c.next(), Some(f) if f.is_ascii_alphabetic() || f == '_')
+        && c.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// Parses a port path `a.b[2].c` into segments, or returns (byte offset, message) of the problem.
+pub fn parse_path(s: &str) -> Result<Vec<PathSegment>, (usize, String)> {
+    let mut segs = Vec::new();
+    let b = s.as_bytes();
+    let mut i = 0;
+    if s.is_empty() {
+        return Err((0, "empty path".into()));
+    }
+    loop {
+        let start = i;
+        if i >= b.len() || !(b[i].is_ascii_alphabetic() || b[i] == b'_') {
+            let msg = if i >= b.len() {
+                "expected an identifier after `.`".to_string()
+            } else {
+                format!(
+                    "expected an identifier, found `{}`",
+                    s[i..].chars().next().unwrap_or(' ')
+                )
+            };
+            return Err((i, msg));
+        }
+        while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+            i += 1;
+        }
+        let name = s[start..i].to_string();
+        let mut indices = Vec::new();
+        while i < b.len() && b[i] == b'[' {
+            let ds = i + 1;
+            let mut j = ds;
+            while j < b.len() && b[j].is_ascii_digit() {
+                j += 1;
+            }
+            if j == ds || j >= b.len() || b[j] != b']' {
+                return Err((i, "expected `[<integer>]`".into()));
+            }
+            indices.push(
+                s[ds..j]
+                    .parse()
+                    .map_err(|_| (ds, "index too large".to_string()))?,
+            );
+            i = j + 1;
+        }
+        segs.push(PathSegment {
+            name,
+            indices,
+            range: start..i,
+        });
+        if i == b.len() {
+            return Ok(segs);
+        }
+        if b[i] != b'.' {
+            return Err((
+                i,
+                format!(
+                    "expected `.` or end of path, found `{}`",
+                    s[i..].chars().next().unwrap_or(' ')
+                ),
+            ));
+        }
+        i += 1;
+    }
+}
+
+/// Counts top-level `=` signs in an equation (ignoring `==`, `<=`, `>=`, `!=` and anything inside
+/// parentheses/brackets) and returns their byte offsets.
+pub fn top_level_equals(s: &str) -> Vec<usize> {
+    let b = s.as_bytes();
+    let mut depth = 0i32;
+    let mut out = Vec::new();
+    for i in 0..b.len() {
+        match b[i] {
+            b'(' | b'[' | b'{' => depth += 1,
+            b')' | b']' | b'}' => depth -= 1,
+            b'=' if depth == 0 => {
+                let prev = if i > 0 { b[i - 1] } else { b' ' };
+                let next = b.get(i + 1).copied().unwrap_or(b' ');
+                if next != b'=' && !matches!(prev, b'=' | b'<' | b'>' | b'!' | b':') {
+                    out.push(i);
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+pub(crate) struct Ctx<'a> {
+    pub src: &'a str,
+    pub file: FileId,
+    pub prefix: String,
+    pub diags: Vec<Diagnostic>,
+}
+
+fn join(a: &str, b: &str) -> String {
+    match (a.is_empty(), b.is_empty()) {
+        (true, _) => b.to_string(),
+        (_, true) => a.to_string(),
+        _ => format!("{a}.{b}"),
+    }
+}
+
+/// Unwraps `Some(x)`; `None` becomes absent.
+fn unwrap_option(v: &SVal) -> Option<&SVal> {
+    match &v.kind {
+        SKind::Ident(i) if i == "None" => None,
+        SKind::Tuple(Some((n, _)), items) if n == "Some" && items.len() == 1 => Some(&items[0]),
+        _ => Some(v),
+    }
+}
+
+impl<'a> Ctx<'a> {
+    fn path(&self, local: &str) -> String {
+        join(&self.prefix, local)
+    }
+
+    fn emit(
+        &mut self,
+        code: Code,
+        msg: impl Into<String>,
+        span: Span,
+        label: &str,
+        local_path: &str,
+    ) -> &mut Diagnostic {
+        let d = Diagnostic::error(code, msg, span)
+            .with_primary_label(label)
+            .with_path(self.path(local_path));
+        self.diags.push(d);
+        self.diags.last_mut().expect("just pushed")
+    }
+
+    fn wrong_type(&mut self, v: &SVal, expected: &str, what: &str, path: &str) {
+        let d = self.emit(
+            codes::WRONG_TYPE,
+            format!(
+                "expected {expected} for {what}, found {}",
+                v.kind.describe()
+            ),
+            v.span,
+            &format!("expected {expected}"),
+            path,
+        );
+        let _ = d;
+    }
+
+    /// Checks a struct's fields: unknown and duplicate fields are reported; returns the known ones.
+    fn fields<'v>(
+        &mut self,
+        v: &'v SVal,
+        what: &str,
+        path: &str,
+        allowed: &[&str],
+        struct_name: Option<&str>,
+    ) -> Option<Vec<&'v SField>> {
+        let SKind::Struct(name, fields) = &v.kind else {
+            let exp = match struct_name {
+                Some(n) => format!("a struct `{n}(...)`"),
+                None => "a struct `(...)`".to_string(),
+            };
+            self.wrong_type(v, &exp, what, path);
+            return None;
+        };
+        if let (Some((n, nspan)), Some(exp)) = (name, struct_name) {
+            if n != exp {
+                self.emit(
+                    codes::WRONG_TYPE,
+                    format!("expected `{exp}(...)`, found `{n}(...)`"),
+                    *nspan,
+                    &format!("expected `{exp}`"),
+                    path,
+                );
+            }
+        }
+        let mut out: Vec<&SField> = Vec::new();
+        for f in fields {
+            if !allowed.contains(&f.name.as_str()) {
+                let mut hint = String::new();
+                if let Some(c) = did_you_mean(&f.name, allowed) {
+                    hint = format!("did you mean `{c}`? ");
+                }
+                hint.push_str(&format!("expected one of: {}", allowed.join(", ")));
+                self.emit(
+                    codes::UNKNOWN_FIELD,
+                    format!("unknown field `{}` in {what}", f.name),
+                    f.name_span,
+                    "unknown field",
+                    path,
+                )
+                .hint = Some(hint);
+                continue;
+            }
+            if let Some(prev) = out.iter().find(|p| p.name == f.name) {
+                let ps = prev.name_span;
+                self.emit(
+                    codes::DUPLICATE_KEY,
+                    format!("field `{}` given twice in {what}", f.name),
+                    f.name_span,
+                    "duplicate field",
+                    path,
+                )
+                .labels
+                .push((ps, "first given here".into()));
+                continue;
+            }
+            out.push(f);
+        }
+        Some(out)
+    }
+
+    fn string(&mut self, v: &SVal, what: &str, path: &str) -> Option<Spanned<String>> {
+        match &v.kind {
+            SKind::Str(s) => Some(Spanned::new(s.clone(), v.span)),
+            _ => {
+                self.wrong_type(v, "a string", what, path);
+                None
+            }
+        }
+    }
+
+    fn number(&mut self, v: &SVal, what: &str, path: &str) -> Option<Spanned<f64>> {
+        match &v.kind {
+            SKind::Num(n) => Some(Spanned::new(*n, v.span)),
+            _ => {
+                self.wrong_type(v, "a number", what, path);
+                None
+            }
+        }
+    }
+
+    fn boolean(&mut self, v: &SVal, what: &str, path: &str) -> Option<Spanned<bool>> {
+        match &v.kind {
+            SKind::Bool(b) => Some(Spanned::new(*b, v.span)),
+            _ => {
+                self.wrong_type(v, "`true` or `false`", what, path);
+                None
+            }
+        }
+    }
+
+    fn value(&mut self, v: &SVal, what: &str, path: &str) -> Option<Value> {
+        let raw = self
+            .src
+            .get(v.span.start..v.span.end)
+            .unwrap_or("")
+            .to_string();
+        let kind = match &v.kind {
+            SKind::Num(n) => ValueKind::Number(*n),
+            SKind::Bool(b) => ValueKind::Bool(*b),
+            SKind::Str(s) => ValueKind::Str(s.clone()),
+            SKind::List(items) => {
+                let mut out = Vec::new();
+                for it in items {
+                    out.push(self.value(it, what, path)?);
+                }
+                ValueKind::List(out)
+            }
+            _ => {
+                self.wrong_type(v, "a number, expression string, bool or list", what, path);
+                return None;
+            }
+        };
+        Some(Value {
+            kind,
+            span: v.span,
+            raw,
+        })
+    }
+
+    fn list<'v>(&mut self, v: &'v SVal, what: &str, path: &str) -> Vec<&'v SVal> {
+        match &v.kind {
+            SKind::List(items) => items.iter().collect(),
+            _ => {
+                self.wrong_type(v, "a list `[...]`", what, path);
+                Vec::new()
+            }
+        }
+    }
+
+    /// A map with string keys; reports non-string and duplicate keys.
+    fn map<'v>(&mut self, v: &'v SVal, what: &str, path: &str) -> Vec<(Name, &'v SVal)> {
+        let SKind::Map(items) = &v.kind else {
+            self.wrong_type(v, "a map `{...}`", what, path);
+            return Vec::new();
+        };
+        let mut out: Vec<(Name, &SVal)> = Vec::new();
+        for (k, val) in items {
+            let key = match &k.kind {
+                SKind::Str(s) => Spanned::new(s.clone(), k.span),
+                SKind::Ident(s) => {
+                    self.emit(
+                        codes::WRONG_TYPE,
+                        format!("map keys in {what} must be quoted strings"),
+                        k.span,
+                        "expected a string",
+                        path,
+                    )
+                    .hint = Some(format!("write \"{s}\""));
+                    continue;
+                }
+                _ => {
+                    self.wrong_type(k, "a string key", what, path);
+                    continue;
+                }
+            };
+            if let Some((prev, _)) = out.iter().find(|(p, _)| p.value == key.value) {
+                let ps = prev.span;
+                self.emit(
+                    codes::DUPLICATE_KEY,
+                    format!("duplicate key `{}` in {what}", key.value),
+                    key.span,
+                    "duplicate key",
+                    &join(path, &key.value),
+                )
+                .labels
+                .push((ps, "first defined here".into()));
+                continue;
+            }
+            out.push((key, val));
+        }
+        out
+    }
+
+    fn check_ident(&mut self, name: &Name, what: &str, path: &str) {
+        if !is_identifier(&name.value) {
+            let fixed: String = name
+                .value
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                .collect();
+            let fixed = if fixed.starts_with(|c: char| c.is_ascii_digit()) || fixed.is_empty() {
+                format!("_{fixed}")
+            } else {
+                fixed
+            };
+            self.emit(
+                codes::BAD_IDENTIFIER,
+                format!("{what} name `{}` is not an identifier", name.value),
+                name.span,
+                "not an identifier",
+                path,
+            )
+            .hint = Some(format!(
+                "names must match [A-Za-z_][A-Za-z0-9_]*, e.g. `{fixed}`"
+            ));
+        }
+    }
+
+    fn port_path(&mut self, s: Spanned<String>, path: &str) -> PortPath {
+        let segments = match parse_path(&s.value) {
+            Ok(segs) => segs,
+            Err((_off, msg)) => {
+                self.emit(codes::BAD_PATH, format!("malformed path `{}`: {msg}", s.value), s.span, "malformed path", path)
+                    .hint = Some("paths are dot-separated identifiers with optional indices, e.g. `R1.p` or `hx.node[2].T`".into());
+                Vec::new()
+            }
+        };
+        PortPath {
+            text: s.value,
+            span: s.span,
+            segments,
+        }
+    }
+
+    fn doc(&mut self, v: &SVal, path: &str) -> Option<Spanned<String>> {
+        self.string(v, "`doc`", path)
+    }
+
+    fn equations(&mut self, v: &SVal, what: &str, path: &str) -> Vec<Equation> {
+        let mut out = Vec::new();
+        for (i, e) in self.list(v, what, path).into_iter().enumerate() {
+            let p = format!("{path}[{i}]");
+            let Some(s) = self.string(e, "an equation", &p) else {
+                continue;
+            };
+            let eqs = top_level_equals(&s.value);
+            if eqs.len() != 1 {
+                let msg = if eqs.is_empty() {
+                    format!("equation `{}` has no top-level `=`", s.value)
+                } else {
+                    format!(
+                        "equation `{}` has {} top-level `=` signs",
+                        s.value,
+                        eqs.len()
+                    )
+                };
+                self.emit(
+                    codes::BAD_EQUATION,
+                    msg,
+                    s.span,
+                    "expected exactly one `=`",
+                    &p,
+                )
+                .hint = Some("write equations as `lhs = rhs`, e.g. \"der(x) = v\"".into());
+            }
+            out.push(Equation {
+                text: s.value,
+                span: s.span,
+            });
+        }
+        out
+    }
+
+    fn state_select(&mut self, v: &SVal, path: &str) -> Option<Spanned<StateSelect>> {
+        let s = self.string(v, "`state_select`", path)?;
+        match StateSelect::parse(&s.value) {
+            Some(ss) => Some(Spanned::new(ss, s.span)),
+            None => {
+                let mut hint = did_you_mean(&s.value, StateSelect::NAMES)
+                    .map(|c| format!("did you mean `{c}`? "))
+                    .unwrap_or_default();
+                hint.push_str(&format!(
+                    "expected one of: {}",
+                    StateSelect::NAMES.join(", ")
+                ));
+                self.emit(
+                    codes::BAD_KEYWORD,
+                    format!("invalid state_select `{}`", s.value),
+                    s.span,
+                    "unknown keyword",
+                    path,
+                )
+                .hint = Some(hint);
+                None
+            }
+        }
+    }
+
+    // ---------------------------------------------------------------------------------------
+
+    pub fn model(&mut self, v: &SVal) -> ModelFile {
+        let mut m = ModelFile::empty(self.file, v.span);
+        m.instance_path = self.prefix.clone();
+        let Some(fields) = self.fields(v, "the model", "", MODEL_FIELDS, Some("Model")) else {
+            return m;
+        };
+        let mut exposed_raw: Vec<(Name, Spanned<String>)> = Vec::new();
+        for f in &fields {
+            let Some(val) = unwrap_option(&f.value) else {
+                continue;
+            };
+            match f.name.as_str() {
+                "doc" => m.doc = self.doc(val, ""),
+                "parameters" => {
+                    for (k, pv) in self.map(val, "`parameters`", "") {
+                        self.check_ident(&k, "parameter", &k.value);
+                        let p = k.value.clone();
+                        if let Some(value) = self.value(pv, &format!("parameter `{p}`"), &p) {
+                            m.parameters.push(Parameter { name: k, value });
+                        }
+                    }
+                }
+                "components" => {
+                    for (k, cv) in self.map(val, "`components`", "") {
+                        self.check_ident(&k, "component", &k.value);
+                        if let Some(c) = self.component(k, cv) {
+                            m.components.push(c);
+                        }
+                    }
+                }
+                "connections" => {
+                    for (i, cv) in self
+                        .list(val, "`connections`", "connections")
+                        .into_iter()
+                        .enumerate()
+                    {
+                        let p = format!("connections[{i}]");
+                        let mut paths = Vec::new();
+                        for pv in self.list(cv, "a connection set", &p) {
+                            if let Some(s) = self.string(pv, "a port path", &p) {
+                                paths.push(self.port_path(s, &p));
+                            }
+                        }
+                        m.connections.push(Connection {
+                            span: cv.span,
+                            paths,
+                        });
+                    }
+                }
+                "ports" => {
+                    for (k, pv) in self.map(val, "`ports`", "ports") {
+                        self.check_ident(&k, "port", &k.value);
+                        if let Some(s) = self.string(pv, "a port target path", &k.value) {
+                            exposed_raw.push((k, s));
+                        }
+                    }
+                }
+                "types" => {
+                    for (k, tv) in self.map(val, "`types`", "types") {
+                        self.check_ident(&k, "type", &format!("types.{}", k.value));
+                        if let Some(t) = self.user_type(k, tv) {
+                            m.types.push(t);
+                        }
+                    }
+                }
+                "initial_equations" => {
+                    m.initial_equations =
+                        self.equations(val, "`initial_equations`", "initial_equations")
+                }
+                "steady_state" => {
+                    for sv in self.list(val, "`steady_state`", "steady_state") {
+                        if let Some(s) = self.string(sv, "a steady-state path", "steady_state") {
+                            m.steady_state.push(s);
+                        }
+                    }
+                }
+                "experiment" => m.experiment = self.experiment(val),
+                _ => {}
+            }
+        }
+        for (name, target) in exposed_raw {
+            let p = name.value.clone();
+            let target = self.port_path(target, &p);
+            m.ports.push(PortAlias { name, target });
+        }
+        self.check_model(&m);
+        m
+    }
+
+    fn component(&mut self, name: Name, v: &SVal) -> Option<Component> {
+        let cname = name.value.clone();
+        let what = format!("component `{cname}`");
+        let fields = self.fields(v, &what, &cname, COMPONENT_FIELDS, None)?;
+        let mut c = Component {
+            name,
+            span: v.span,
+            kind: None,
+            params: Vec::new(),
+            start: Vec::new(),
+            fixed: Vec::new(),
+            state_select: Vec::new(),
+            doc: None,
+        };
+        let mut ty: Option<(Span, Spanned<String>)> = None;
+        let mut file: Option<(Span, Spanned<String>)> = None;
+        for f in &fields {
+            let Some(val) = unwrap_option(&f.value) else {
+                continue;
+            };
+            match f.name.as_str() {
+                "type" => ty = self.string(val, "`type`", &cname).map(|s| (f.name_span, s)),
+                "file" => file = self.string(val, "`file`", &cname).map(|s| (f.name_span, s)),
+                "params" => {
+                    for (k, pv) in self.map(val, &format!("`params` of {what}"), &cname) {
+                        let p = join(&cname, &k.value);
+                        self.check_ident(&k, "parameter", &p);
+                        if let Some(value) = self.value(pv, &format!("parameter `{}`", k.value), &p)
+                        {
+                            c.params.push(Binding { name: k, value });
+                        }
+                    }
+                }
+                "start" => {
+                    for (k, pv) in self.map(val, &format!("`start` of {what}"), &cname) {
+                        let p = join(&cname, &k.value);
+                        if parse_path(&k.value).is_err() {
+                            self.check_ident(&k, "variable", &p);
+                        }
+                        if let Some(value) =
+                            self.value(pv, &format!("start value of `{}`", k.value), &p)
+                        {
+                            c.start.push(Binding { name: k, value });
+                        }
+                    }
+                }
+                "fixed" => {
+                    for fv in self.list(val, &format!("`fixed` of {what}"), &cname) {
+                        if let Some(s) = self.string(fv, "a variable name", &cname) {
+                            c.fixed.push(s);
+                        }
+                    }
+                }
+                "state_select" => {
+                    for (k, sv) in self.map(val, &format!("`state_select` of {what}"), &cname) {
+                        let p = join(&cname, &k.value);
+                        if let Some(ss) = self.state_select(sv, &p) {
+                            c.state_select.push((k, ss));
+                        }
+                    }
+                }
+                "doc" => c.doc = self.doc(val, &cname),
+                _ => {}
+            }
+        }
+        match (ty, file) {
+            (Some((_, t)), None) => c.kind = Some(ComponentKind::Type(t)),
+            (None, Some((_, p))) => {
+                c.kind = Some(ComponentKind::File {
+                    path: p,
+                    file: None,
+                })
+            }
+            (Some((ts, _)), Some((fs, _))) => {
+                self.emit(
+                    codes::TYPE_AND_FILE,
+                    format!("{what} has both `type` and `file`"),
+                    fs,
+                    "`file` given here",
+                    &cname,
+                )
+                .labels
+                .push((ts, "`type` given here".into()));
+                if let Some(d) = self.diags.last_mut() {
+                    d.hint = Some("a component is either a library/user type (`type`) or a subsystem file (`file`); remove one".into());
+                }
+            }
+            (None, None) => {
+                self.emit(codes::NO_TYPE_OR_FILE, format!("{what} has neither `type` nor `file`"), c.name.span, "", &cname)
+                    .hint = Some("add `type: \"Resistor\"` (a library or user type) or `file: \"sub.ron\"` (a subsystem)".into());
+            }
+        }
+        // fixed names must have a start value
+        for fx in &c.fixed {
+            if !c.start.iter().any(|b| b.name.value == fx.value) {
+                let cands: Vec<&str> = c.start.iter().map(|b| b.name.value.as_str()).collect();
+                let hint = match did_you_mean(&fx.value, &cands) {
+                    Some(s) => format!(
+                        "did you mean `{s}`? or add `start: {{ \"{}\": ... }}`",
+                        fx.value
+                    ),
+                    None => format!("add a start value: `start: {{ \"{}\": 0.0 }}`", fx.value),
+                };
+                let p = join(&cname, &fx.value);
+                self.emit(
+                    codes::FIXED_WITHOUT_START,
+                    format!("`{}` is fixed but has no start value in {what}", fx.value),
+                    fx.span,
+                    "no start value",
+                    &p,
+                )
+                .hint = Some(hint);
+            }
+        }
+        Some(c)
+    }
+
+    fn user_type(&mut self, name: Name, v: &SVal) -> Option<UserType> {
+        let tname = name.value.clone();
+        let tp = format!("types.{tname}");
+        let what = format!("user type `{tname}`");
+        let fields = self.fields(v, &what, &tp, TYPE_FIELDS, None)?;
+        let mut t = UserType {
+            name,
+            span: v.span,
+            doc: None,
+            ports: Vec::new(),
+            parameters: Vec::new(),
+            variables: Vec::new(),
+            equations: Vec::new(),
+            initial_equations: Vec::new(),
+        };
+        for f in &fields {
+            let Some(val) = unwrap_option(&f.value) else {
+                continue;
+            };
+            match f.name.as_str() {
+                "doc" => t.doc = self.doc(val, &tp),
+                "ports" => {
+                    for (k, pv) in self.map(val, &format!("`ports` of {what}"), &tp) {
+                        let p = join(&tp, &k.value);
+                        self.check_ident(&k, "port", &p);
+                        if let Some(pd) = self.port_decl(k, pv, &p) {
+                            t.ports.push(pd);
+                        }
+                    }
+                }
+                "parameters" => {
+                    for (k, pv) in self.map(val, &format!("`parameters` of {what}"), &tp) {
+                        let p = join(&tp, &k.value);
+                        self.check_ident(&k, "parameter", &p);
+                        let pwhat = format!("parameter `{}`", k.value);
+                        let Some(fs) = self.fields(pv, &pwhat, &p, PARAM_FIELDS, None) else {
+                            continue;
+                        };
+                        let mut d = ParamDecl {
+                            name: k,
+                            span: pv.span,
+                            default: None,
+                            unit: None,
+                            min: None,
+                            max: None,
+                            doc: None,
+                        };
+                        for f in fs {
+                            let Some(val) = unwrap_option(&f.value) else {
+                                continue;
+                            };
+                            match f.name.as_str() {
+                                "default" => d.default = self.value(val, "`default`", &p),
+                                "unit" => d.unit = self.string(val, "`unit`", &p),
+                                "min" => d.min = self.value(val, "`min`", &p),
+                                "max" => d.max = self.value(val, "`max`", &p),
+                                "doc" => d.doc = self.doc(val, &p),
+                                _ => {}
+                            }
+                        }
+                        t.parameters.push(d);
+                    }
+                }
+                "variables" => {
+                    for (k, vv) in self.map(val, &format!("`variables` of {what}"), &tp) {
+                        let p = join(&tp, &k.value);
+                        self.check_ident(&k, "variable", &p);
+                        let vwhat = format!("variable `{}`", k.value);
+                        let Some(fs) = self.fields(vv, &vwhat, &p, VAR_FIELDS, None) else {
+                            continue;
+                        };
+                        let mut d = VarDecl {
+                            name: k,
+                            span: vv.span,
+                            start: None,
+                            unit: None,
+                            fixed: None,
+                            state_select: None,
+                            nominal: None,
+                            min: None,
+                            max: None,
+                            doc: None,
+                        };
+                        for f in fs {
+                            let Some(val) = unwrap_option(&f.value) else {
+                                continue;
+                            };
+                            match f.name.as_str() {
+                                "start" => d.start = self.value(val, "`start`", &p),
+                                "unit" => d.unit = self.string(val, "`unit`", &p),
+                                "fixed" => d.fixed = self.boolean(val, "`fixed`", &p),
+                                "state_select" => d.state_select = self.state_select(val, &p),
+                                "nominal" => d.nominal = self.value(val, "`nominal`", &p),
+                                "min" => d.min = self.value(val, "`min`", &p),
+                                "max" => d.max = self.value(val, "`max`", &p),
+                                "doc" => d.doc = self.doc(val, &p),
+                                _ => {}
+                            }
+                        }
+                        if let (Some(fx), None) = (&d.fixed, &d.start) {
+                            if fx.value {
+                                let n = d.name.value.clone();
+                                self.emit(
+                                    codes::FIXED_WITHOUT_START,
+                                    format!("variable `{n}` is fixed but has no start value"),
+                                    fx.span,
+                                    "no start value",
+                                    &p,
+                                )
+                                .hint = Some("add `start: <value>` or remove `fixed: true`".into());
+                            }
+                        }
+                        t.variables.push(d);
+                    }
+                }
+                "equations" => {
+                    t.equations = self.equations(val, "`equations`", &format!("{tp}.equations"))
+                }
+                "initial_equations" => {
+                    t.initial_equations = self.equations(
+                        val,
+                        "`initial_equations`",
+                        &format!("{tp}.initial_equations"),
+                    )
+                }
+                _ => {}
+            }
+        }
+        // names must be unique across ports, parameters and variables
+        let mut seen: Vec<(&str, Span, &str)> = Vec::new();
+        let mut dups = Vec::new();
+        let all = t
+            .ports
+            .iter()
+            .map(|p| (&p.name, "port"))
+            .chain(t.parameters.iter().map(|p| (&p.name, "parameter")))
+            .chain(t.variables.iter().map(|v| (&v.name, "variable")));
+        for (n, kind) in all {
+            if let Some((_, s, k)) = seen.iter().find(|(x, _, _)| *x == n.value) {
+                dups.push((n.clone(), kind, *s, *k));
+            } else {
+                seen.push((&n.value, n.span, kind));
+            }
+        }
+        for (n, kind, first, fkind) in dups {
+            self.emit(
+                codes::DUPLICATE_DECL,
+                format!(
+                    "`{}` is declared as both a {fkind} and a {kind} in {what}",
+                    n.value
+                ),
+                n.span,
+                "declared again here",
+                &join(&tp, &n.value),
+            )
+            .labels
+            .push((first, format!("first declared as a {fkind} here")));
+        }
+        Some(t)
+    }
+
+    fn port_decl(&mut self, name: Name, v: &SVal, p: &str) -> Option<PortDecl> {
+        let what = format!("port `{}`", name.value);
+        let fs = self.fields(v, &what, p, PORT_FIELDS, None)?;
+        let mut d = PortDecl {
+            name,
+            span: v.span,
+            domain: None,
+            medium: None,
+            doc: None,
+        };
+        let mut have_domain = false;
+        for f in fs {
+            let Some(val) = unwrap_option(&f.value) else {
+                continue;
+            };
+            match f.name.as_str() {
+                "domain" => {
+                    have_domain = true;
+                    if let Some(s) = self.string(val, "`domain`", p) {
+                        match Domain::parse(&s.value) {
+                            Some(dm) => d.domain = Some(Spanned::new(dm, s.span)),
+                            None => {
+                                let mut hint = did_you_mean(&s.value, Domain::NAMES)
+                                    .map(|c| format!("did you mean `{c}`? "))
+                                    .unwrap_or_default();
+                                hint.push_str(&format!(
+                                    "expected one of: {}",
+                                    Domain::NAMES.join(", ")
+                                ));
+                                self.emit(
+                                    codes::BAD_DOMAIN,
+                                    format!("unknown domain `{}` for {what}", s.value),
+                                    s.span,
+                                    "unknown domain",
+                                    p,
+                                )
+                                .hint = Some(hint);
+                            }
+                        }
+                    }
+                }
+                "medium" => d.medium = self.string(val, "`medium`", p),
+                "doc" => d.doc = self.doc(val, p),
+                _ => {}
+            }
+        }
+        if !have_domain {
+            self.emit(
+                codes::MISSING_FIELD,
+                format!("{what} has no `domain`"),
+                d.name.span,
+                "missing `domain`",
+                p,
+            )
+            .hint = Some(format!(
+                "add `domain: \"...\"`, one of: {}",
+                Domain::NAMES.join(", ")
+            ));
+        }
+        if let (Some(dm), Some(md)) = (&d.domain, &d.medium) {
+            if !dm.value.is_fluid() {
+                self.emit(
+                    codes::MEDIUM_ON_NON_FLUID,
+                    format!(
+                        "`medium` given for {what} of non-fluid domain `{}`",
+                        dm.value.as_str()
+                    ),
+                    md.span,
+                    "only gas and liquid ports have a medium",
+                    p,
+                )
+                .labels
+                .push((dm.span, "domain given here".into()));
+            }
+        }
+        Some(d)
+    }
+
+    fn experiment(&mut self, v: &SVal) -> Option<Experiment> {
+        let fs = self.fields(v, "`experiment`", "experiment", EXPERIMENT_FIELDS, None)?;
+        let mut e = Experiment {
+            span: v.span,
+            ..Default::default()
+        };
+        for f in fs {
+            let Some(val) = unwrap_option(&f.value) else {
+                continue;
+            };
+            let p = format!("experiment.{}", f.name);
+            let what = format!("`{}`", f.name);
+            if f.name == "solver" {
+                e.solver = self.string(val, &what, &p);
+                continue;
+            }
+            let Some(n) = self.number(val, &what, &p) else {
+                continue;
+            };
+            let positive_required = f.name != "start_time";
+            if !n.value.is_finite() || (positive_required && n.value <= 0.0) {
+                let req = if positive_required {
+                    "a finite number > 0"
+                } else {
+                    "a finite number"
+                };
+                self.emit(
+                    codes::BAD_EXPERIMENT,
+                    format!(
+                        "`{}` must be {req}, found {}",
+                        f.name,
+                        self.src.get(n.span.start..n.span.end).unwrap_or("?")
+                    ),
+                    n.span,
+                    &format!(
+                        "must be {}",
+                        if positive_required { "> 0" } else { "finite" }
+                    ),
+                    &p,
+                );
+                continue;
+            }
+            let slot = match f.name.as_str() {
+                "start_time" => &mut e.start_time,
+                "stop_time" => &mut e.stop_time,
+                "rtol" => &mut e.rtol,
+                "atol" => &mut e.atol,
+                "output_interval" => &mut e.output_interval,
+                "max_step" => &mut e.max_step,
+                _ => continue,
+            };
+            *slot = Some(n);
+        }
+        if let (Some(a), Some(b)) = (&e.start_time, &e.stop_time) {
+            if b.value <= a.value {
+                let (bs, as_) = (b.span, a.span);
+                self.emit(
+                    codes::BAD_EXPERIMENT,
+                    "`stop_time` must be greater than `start_time`",
+                    bs,
+                    "not after start_time",
+                    "experiment.stop_time",
+                )
+                .labels
+                .push((as_, "start_time given here".into()));
+            }
+        }
+        Some(e)
+    }
+
+    /// Checks within one file: connection paths, exposed ports, steady_state targets.
+    fn check_model(&mut self, m: &ModelFile) {
+        let comp_names: Vec<&str> = m.components.iter().map(|c| c.name.value.as_str()).collect();
+        let port_names: Vec<&str> = m.ports.iter().map(|p| p.name.value.as_str()).collect();
+        let unknown_head = |ctx: &mut Self, pp: &PortPath, path: &str, allow_ports: bool| {
+            let Some(head) = pp.head() else { return };
+            let known = comp_names.contains(&head) || (allow_ports && port_names.contains(&head));
+            if known {
+                return;
+            }
+            let mut cands: Vec<&str> = comp_names.clone();
+            if allow_ports {
+                cands.extend(port_names.iter().copied());
+            }
+            let seg = &pp.segments[0];
+            let span = pp
+                .span
+                .range_within_string_text(ctx.src, seg.range.start, seg.range.end);
+            let hint = match did_you_mean(head, &cands) {
+                Some(c) => format!("did you mean `{c}`?"),
+                None if cands.is_empty() => "no components are declared in this file".to_string(),
+                None => format!("declared components: {}", comp_names.join(", ")),
+            };
+            ctx.emit(
+                codes::UNKNOWN_COMPONENT,
+                format!("unknown component `{head}` in path `{}`", pp.text),
+                span,
+                "not declared in this file",
+                path,
+            )
+            .hint = Some(hint);
+        };
+        for (i, c) in m.connections.iter().enumerate() {
+            let p = format!("connections[{i}]");
+            let mut distinct: Vec<&PortPath> = Vec::new();
+            for pp in &c.paths {
+                if let Some(prev) = distinct.iter().find(|d| d.text == pp.text) {
+                    let ps = prev.span;
+                    self.emit(
+                        codes::DUPLICATE_PATH,
+                        format!("path `{}` appears twice in one connection set", pp.text),
+                        pp.span,
+                        "duplicate",
+                        &p,
+                    )
+                    .labels
+                    .push((ps, "first listed here".into()));
+                    continue;
+                }
+                distinct.push(pp);
+                unknown_head(self, pp, &p, true);
+                if pp.segments.len() == 1 && comp_names.contains(&pp.segments[0].name.as_str()) {
+                    self.emit(
+                        codes::BAD_PATH,
+                        format!("path `{}` names a component, not a port", pp.text),
+                        pp.span,
+                        "missing port name",
+                        &p,
+                    )
+                    .hint = Some(format!("write `{}.<port>`", pp.text));
+                }
+            }
+            if distinct.len() < 2 {
+                self.emit(
+                    codes::SHORT_CONNECTION,
+                    format!(
+                        "connection set has {} distinct path{}; at least 2 are needed",
+                        distinct.len(),
+                        if distinct.len() == 1 { "" } else { "s" }
+                    ),
+                    c.span,
+                    "too few paths",
+                    &p,
+                )
+                .hint = Some("list two or more ports to join, e.g. [\"R1.n\", \"C1.p\"]".into());
+            }
+        }
+        for port in &m.ports {
+            let p = port.name.value.clone();
+            let before = self.diags.len();
+            unknown_head(self, &port.target, &p, false);
+            for d in &mut self.diags[before..] {
+                d.message = format!(
+                    "exposed port `{p}` refers to unknown component `{}`",
+                    port.target.head().unwrap_or("")
+                );
+            }
+        }
+        for s in &m.steady_state {
+            if s.value.is_empty() || s.value == "*" {
+                continue;
+            }
+            let pp = self.port_path(s.clone(), "steady_state");
+            unknown_head(self, &pp, "steady_state", false);
+        }
+    }
+}
+
+impl Span {
+    /// Internal: like [`Span::range_within_string`] but on the raw file text.
+    pub(crate) fn range_within_string_text(&self, src: &str, start: usize, end: usize) -> Span {
+        let lit = src.get(self.start..self.end).unwrap_or("");
+        let (a, ae) = crate::span::lit_offset(lit, start);
+        let (_, be) = crate::span::lit_offset(lit, end.saturating_sub(1).max(start));
+        Span::new(self.file, self.start + a, self.start + be.max(ae))
+    }
+}

@@ -1,0 +1,421 @@
+//! Loading a model file and its subsystem files.
+
+use crate::convert::Ctx;
+use crate::diag::{codes, did_you_mean, Diagnostic};
+use crate::schema::{ComponentKind, FileIdx, ModelFile, PortPath};
+use crate::span::{FileId, SourceMap, Span};
+use crate::syntax;
+use std::collections::HashMap;
+use std::path::{Component as PathComp, Path, PathBuf};
+
+/// A loaded netlist: the root model file and every subsystem file it uses (each file once).
+#[derive(Clone, Debug)]
+pub struct Netlist {
+    /// All successfully parsed model files; subsystem components refer to them by [`FileIdx`].
+    pub files: Vec<ModelFile>,
+    /// The root file.
+    pub root: FileIdx,
+    /// Source text of every file read (including ones that failed to parse).
+    pub sources: SourceMap,
+}
+
+impl Netlist {
+    /// The root model.
+    pub fn root_file(&self) -> &ModelFile {
+        &self.files[self.root.0]
+    }
+
+    /// The model file with index `idx`.
+    pub fn file(&self, idx: FileIdx) -> Option<&ModelFile> {
+        self.files.get(idx.0)
+    }
+
+    /// Display name of a model file.
+    pub fn file_name(&self, idx: FileIdx) -> &str {
+        self.file(idx)
+            .map(|f| self.sources.name(f.file))
+            .unwrap_or("<unknown>")
+    }
+}
+
+/// Options for [`load_with`].
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// Display file names relative to this directory when they lie below it (e.g. the workspace
+    /// root), so rendered messages are machine-independent. Otherwise names are shown as given.
+    pub display_base: Option<PathBuf>,
+}
+
+/// Loads the model file at `path` and its subsystems. Returns the netlist if the root file could be
+/// read and parsed, plus every diagnostic found (the netlist may still contain errors: check
+/// `diags.iter().any(Diagnostic::is_error)`).
+pub fn load(path: impl AsRef<Path>) -> (Option<Netlist>, Vec<Diagnostic>) {
+    load_with(path, &LoadOptions::default())
+}
+
+/// [`load`] with options.
+pub fn load_with(path: impl AsRef<Path>, opts: &LoadOptions) -> (Option<Netlist>, Vec<Diagnostic>) {
+    let path = path.as_ref();
+    let mut l = Loader::new(opts);
+    let name = l.display(path);
+    match std::fs::read_to_string(path) {
+        Ok(text) => {
+            if let Ok(c) = path.canonicalize() {
+                l.by_canon.insert(c, None);
+            }
+            let root = l.parse_text(&name, path, text, String::new(), None);
+            l.finish(root)
+        }
+        Err(e) => {
+            let id = l.sources.add(name.clone(), path, "");
+            l.diags.push(Diagnostic::error(
+                codes::IO,
+                format!("cannot read `{name}`: {e}"),
+                Span::new(id, 0, 0),
+            ));
+            (None, l.diags)
+        }
+    }
+}
+
+/// Loads a model from text; `name` is used in messages and as the base for subsystem paths.
+pub fn load_str(name: &str, text: &str) -> (Option<Netlist>, Vec<Diagnostic>) {
+    let opts = LoadOptions::default();
+    let mut l = Loader::new(&opts);
+    let path = Path::new(name);
+    if let Ok(c) = path.canonicalize() {
+        l.by_canon.insert(c, None);
+    }
+    let root = l.parse_text(name, path, text.to_string(), String::new(), None);
+    l.finish(root)
+}
+
+struct Loader<'o> {
+    opts: &'o LoadOptions,
+    sources: SourceMap,
+    files: Vec<ModelFile>,
+    diags: Vec<Diagnostic>,
+    /// canonical path -> loaded file (None while still loading or if it failed to parse)
+    by_canon: HashMap<PathBuf, Option<FileIdx>>,
+    /// Files being loaded: (canonical path, display name, span of the `file:` that included it).
+    stack: Vec<(PathBuf, String, Option<Span>)>,
+}
+
+/// Lexically normalizes `a/./b/../c` to `a/c`.
+fn normalize(p: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            PathComp::CurDir => {}
+            PathComp::ParentDir => {
+                if !out.pop() || out.as_os_str().is_empty() && !p.is_absolute() {
+                    out.push("..");
+                }
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
+}
+
+impl<'o> Loader<'o> {
+    fn new(opts: &'o LoadOptions) -> Self {
+        Loader {
+            opts,
+            sources: SourceMap::new(),
+            files: Vec::new(),
+            diags: Vec::new(),
+            by_canon: HashMap::new(),
+            stack: Vec::new(),
+        }
+    }
+
+    fn display(&self, path: &Path) -> String {
+        if let Some(base) = &self.opts.display_base {
+            let base = base.canonicalize().unwrap_or_else(|_| base.clone());
+            let abs = path
+                .canonicalize()
+                .or_else(|_| std::env::current_dir().map(|d| normalize(&d.join(path))))
+                .unwrap_or_else(|_| path.to_path_buf());
+            if let Ok(rel) = abs.strip_prefix(&base) {
+                return rel.to_string_lossy().replace('\\', "/");
+            }
+        }
+        normalize(path).to_string_lossy().replace('\\', "/")
+    }
+
+    fn finish(mut self, root: Option<FileIdx>) -> (Option<Netlist>, Vec<Diagnostic>) {
+        self.check_subsystem_ports();
+        self.diags
+            .sort_by_key(|d| (d.primary.file, d.primary.start));
+        let net = root.map(|root| Netlist {
+            files: self.files,
+            root,
+            sources: self.sources,
+        });
+        (net, self.diags)
+    }
+
+    /// Parses `text` as a model file and then loads its subsystems.
+    fn parse_text(
+        &mut self,
+        name: &str,
+        path: &Path,
+        text: String,
+        prefix: String,
+        included_by: Option<Span>,
+    ) -> Option<FileIdx> {
+        let id = self.sources.add(name, path, text);
+        let text = self.sources.text(id).to_string();
+        let tree = syntax_check(&text, id, &mut self.diags)?;
+        let mut ctx = Ctx {
+            src: &text,
+            file: id,
+            prefix,
+            diags: Vec::new(),
+        };
+        let model = ctx.model(&tree);
+        self.diags.append(&mut ctx.diags);
+        let idx = FileIdx(self.files.len());
+        self.files.push(model);
+        let canon = path.canonicalize().unwrap_or_else(|_| normalize(path));
+        self.by_canon.insert(canon.clone(), Some(idx));
+        self.stack.push((canon, name.to_string(), included_by));
+        self.load_subsystems(idx, path);
+        self.stack.pop();
+        Some(idx)
+    }
+
+    fn load_subsystems(&mut self, idx: FileIdx, path: &Path) {
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let subs: Vec<(usize, String, Span, String)> = self.files[idx.0]
+            .components
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| match &c.kind {
+                Some(ComponentKind::File { path, .. }) => {
+                    Some((i, path.value.clone(), path.span, c.name.value.clone()))
+                }
+                _ => None,
+            })
+            .collect();
+        let prefix = self.files[idx.0].instance_path.clone();
+        for (ci, rel, span, cname) in subs {
+            let inst = if prefix.is_empty() {
+                cname.clone()
+            } else {
+                format!("{prefix}.{cname}")
+            };
+            let target = dir.join(&rel);
+            let resolved = self.load_one(&target, &rel, span, inst);
+            if let Some(ComponentKind::File { file, .. }) =
+                &mut self.files[idx.0].components[ci].kind
+            {
+                *file = resolved;
+            }
+        }
+    }
+
+    fn load_one(&mut self, target: &Path, rel: &str, span: Span, inst: String) -> Option<FileIdx> {
+        let canon = target.canonicalize().ok();
+        if let Some(c) = &canon {
+            if let Some(pos) = self.stack.iter().position(|(p, _, _)| p == c) {
+                let mut chain: Vec<String> = self.stack[pos..]
+                    .iter()
+                    .map(|(_, n, _)| format!("`{n}`"))
+                    .collect();
+                chain.push(format!("`{}`", self.stack[pos].1));
+                let mut d = Diagnostic::error(
+                    codes::INCLUDE_CYCLE,
+                    format!("subsystem files include each other: {}", chain.join(" -> ")),
+                    span,
+                )
+                .with_primary_label(format!("includes `{}` again", self.stack[pos].1))
+                .with_path(inst);
+                for (_, n, inc) in &self.stack[pos + 1..] {
+                    if let Some(s) = inc {
+                        d = d.with_label(*s, format!("includes `{n}`"));
+                    }
+                }
+                d = d.with_hint(
+                    "a model cannot contain itself; remove one of the `file:` references",
+                );
+                self.diags.push(d);
+                return None;
+            }
+            if let Some(done) = self.by_canon.get(c) {
+                return *done;
+            }
+        }
+        let name = self.display(target);
+        let text = match (&canon, std::fs::read_to_string(target)) {
+            (Some(_), Ok(t)) => t,
+            (_, res) => {
+                let reason = match res {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => e.to_string(),
+                    _ => "file not found".to_string(),
+                };
+                let hint = missing_file_hint(target);
+                let d = Diagnostic::error(
+                    codes::MISSING_FILE,
+                    format!("cannot load subsystem file `{rel}` (resolved to `{name}`): {reason}"),
+                    span,
+                )
+                .with_primary_label("subsystem file not found")
+                .with_path(inst)
+                .with_hint_opt(hint)
+                .with_note("subsystem paths are relative to the directory of the including file");
+                self.diags.push(d);
+                return None;
+            }
+        };
+        self.parse_text(&name, target, text, inst, Some(span))
+    }
+
+    /// A path `sub.port` into a subsystem must name a port the subsystem exposes.
+    fn check_subsystem_ports(&mut self) {
+        let mut new = Vec::new();
+        for m in &self.files {
+            let check = |pp: &PortPath, local: &str, new: &mut Vec<Diagnostic>| {
+                if pp.segments.len() < 2 {
+                    return;
+                }
+                let Some(c) = m.component(&pp.segments[0].name) else {
+                    return;
+                };
+                let Some(ComponentKind::File {
+                    file: Some(sub), ..
+                }) = &c.kind
+                else {
+                    return;
+                };
+                let Some(sm) = self.files.get(sub.0) else {
+                    return;
+                };
+                let port = &pp.segments[1].name;
+                if sm.port(port).is_some() {
+                    return;
+                }
+                let names: Vec<&str> = sm.ports.iter().map(|p| p.name.value.as_str()).collect();
+                let seg = &pp.segments[1];
+                let span = pp.span.range_within_string_text(
+                    self.sources.text(m.file),
+                    seg.range.start,
+                    seg.range.end,
+                );
+                let hint = match did_you_mean(port, &names) {
+                    Some(s) => format!("did you mean `{s}`?"),
+                    None if names.is_empty() => format!(
+                        "`{}` exposes no ports; add a `ports:` map to it",
+                        self.sources.name(sm.file)
+                    ),
+                    None => format!("exposed ports: {}", names.join(", ")),
+                };
+                let path = if m.instance_path.is_empty() {
+                    local.to_string()
+                } else {
+                    format!("{}.{local}", m.instance_path)
+                };
+                new.push(
+                    Diagnostic::error(
+                        codes::UNKNOWN_SUBSYSTEM_PORT,
+                        format!("subsystem `{}` has no port `{port}`", c.name.value),
+                        span,
+                    )
+                    .with_primary_label(format!("not exposed by `{}`", self.sources.name(sm.file)))
+                    .with_path(path)
+                    .with_hint(hint),
+                );
+            };
+            for (i, conn) in m.connections.iter().enumerate() {
+                for pp in &conn.paths {
+                    check(pp, &format!("connections[{i}]"), &mut new);
+                }
+            }
+            for p in &m.ports {
+                check(&p.target, &p.name.value, &mut new);
+            }
+        }
+        self.diags.extend(new);
+    }
+}
+
+fn missing_file_hint(target: &Path) -> Option<String> {
+    let dir = target.parent()?;
+    let want = target.file_name()?.to_string_lossy().to_string();
+    let mut names: Vec<String> = std::fs::read_dir(if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    })
+    .ok()?
+    .filter_map(|e| e.ok())
+    .map(|e| e.file_name().to_string_lossy().to_string())
+    .filter(|n| n.ends_with(".ron"))
+    .collect();
+    names.sort();
+    if names.is_empty() {
+        return Some("there are no .ron files in that directory".into());
+    }
+    let mut h = did_you_mean(&want, &names)
+        .map(|s| format!("did you mean `{s}`? "))
+        .unwrap_or_default();
+    let shown: Vec<&str> = names.iter().take(12).map(String::as_str).collect();
+    h.push_str(&format!(
+        ".ron files there: {}{}",
+        shown.join(", "),
+        if names.len() > 12 { ", ..." } else { "" }
+    ));
+    Some(h)
+}
+
+/// Parses with our parser and double-checks with ron; returns the tree if our parser succeeded.
+/// A syntax error is reported with ron's message and position when ron also rejects the text.
+fn syntax_check(text: &str, id: FileId, diags: &mut Vec<Diagnostic>) -> Option<syntax::SVal> {
+    let ours = syntax::parse(text, id);
+    let theirs = ron::from_str::<ron::Value>(text).err();
+    let file = crate::span::SourceFile::new("", "", text);
+    let ron_span = |e: &ron::error::SpannedError| {
+        let s = file.offset_of(e.span.start.line, e.span.start.col);
+        let end = text
+            .get(s..)
+            .and_then(|r| r.chars().next())
+            .map(|c| s + c.len_utf8())
+            .unwrap_or(s);
+        Span::new(id, s, end)
+    };
+    match (&ours, theirs) {
+        (Ok(_), None) => {}
+        (Err(e), None) => diags.push(
+            Diagnostic::error(codes::SYNTAX, format!("syntax error: {}", e.msg), e.span)
+                .with_primary_label("here"),
+        ),
+        (res, Some(re)) => {
+            let span = ron_span(&re);
+            let mut d =
+                Diagnostic::error(codes::SYNTAX, format!("syntax error: {}", re.code), span);
+            match res {
+                Err(e)
+                    if e.span.start == span.start
+                        || file.line_col(e.span.start).0 == file.line_col(span.start).0 =>
+                {
+                    d = d.with_primary_label(e.msg.clone());
+                }
+                Err(e) => {
+                    d = d
+                        .with_primary_label("here")
+                        .with_label(e.span, e.msg.clone());
+                }
+                Ok(_) => d = d.with_primary_label("here"),
+            }
+            diags.push(d);
+        }
+    }
+    ours.ok()
+}
+
+#[allow(dead_code)]
+fn _assert_send() {
+    fn s<T: Send + Sync>() {}
+    s::<Netlist>();
+}

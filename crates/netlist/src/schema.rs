@@ -1,0 +1,417 @@
+//! The typed, span-carrying syntax tree of one model file.
+//!
+//! Maps in the file (`parameters`, `components`, ...) become `Vec`s in file order.
+
+use crate::span::{FileId, Span, Spanned};
+
+/// Index of a [`ModelFile`] in [`crate::Netlist::files`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+pub struct FileIdx(pub usize);
+
+/// A name (map key or identifier) with its span (the span of the quoted key, quotes included).
+pub type Name = Spanned<String>;
+
+/// What kind of literal a [`Value`] is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ValueKind {
+    /// A number literal (`1000.0`, `1e-6`, `10`).
+    Number(f64),
+    /// A bool literal.
+    Bool(bool),
+    /// A string literal (decoded content). Whether it is an expression (`"R*C"`) or a name (a medium
+    /// like `"PAO"`) is decided by the compiler from the declared parameter type.
+    Str(String),
+    /// A list of values (tables, e.g. `[[0.0, 1.0], [1.0, 2.0]]`).
+    List(Vec<Value>),
+}
+
+/// A parameter / start value with its span and raw source text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Value {
+    /// The literal.
+    pub kind: ValueKind,
+    /// Span of the literal in the file (quotes included for strings).
+    pub span: Span,
+    /// Raw source text of the literal (e.g. `"\"R*C\""` or `1e-6`).
+    pub raw: String,
+}
+
+impl Value {
+    /// The number, if this is a number literal.
+    pub fn as_number(&self) -> Option<f64> {
+        match self.kind {
+            ValueKind::Number(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    /// The string content, if this is a string literal.
+    pub fn as_str(&self) -> Option<&str> {
+        match &self.kind {
+            ValueKind::Str(s) => Some(s),
+            _ => None,
+        }
+    }
+}
+
+/// `name: value` binding, e.g. a component parameter or a start value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Binding {
+    /// The key (parameter or variable name; for `start` it may be a dotted path).
+    pub name: Name,
+    /// The value.
+    pub value: Value,
+}
+
+/// One segment of a [`PortPath`]: an identifier with optional indices (`node[2]`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PathSegment {
+    /// The identifier.
+    pub name: String,
+    /// Indices `[i]` following it (reserved syntax; usually empty).
+    pub indices: Vec<usize>,
+    /// Byte range of this segment within the path text.
+    pub range: std::ops::Range<usize>,
+}
+
+/// A dot-separated path like `R1.p` or `hx.node[2].T`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PortPath {
+    /// The path as written.
+    pub text: String,
+    /// Span of the string literal holding it.
+    pub span: Span,
+    /// Parsed segments (empty if the path was malformed, which is also reported).
+    pub segments: Vec<PathSegment>,
+}
+
+impl PortPath {
+    /// The first segment's identifier (the component or exposed port name).
+    pub fn head(&self) -> Option<&str> {
+        self.segments.first().map(|s| s.name.as_str())
+    }
+}
+
+/// A connection set: two or more port paths joined together.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Connection {
+    /// Span of the `[...]` list.
+    pub span: Span,
+    /// The joined paths.
+    pub paths: Vec<PortPath>,
+}
+
+/// An equation written as a string, e.g. `"der(x) = vx"`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Equation {
+    /// The equation text (decoded string content).
+    pub text: String,
+    /// Span of the string literal (use [`Span::offset_within_string`] to map offsets in `text`).
+    pub span: Span,
+}
+
+/// A model parameter (`parameters:` entry).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parameter {
+    /// Parameter name.
+    pub name: Name,
+    /// Number or expression string (may reference earlier parameters).
+    pub value: Value,
+}
+
+/// `state_select` choice, as in Modelica.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StateSelect {
+    /// `"always"`.
+    Always,
+    /// `"prefer"`.
+    Prefer,
+    /// `"default"`.
+    Default,
+    /// `"avoid"`.
+    Avoid,
+    /// `"never"`.
+    Never,
+}
+
+impl StateSelect {
+    /// The keywords accepted in files.
+    pub const NAMES: &'static [&'static str] = &["always", "prefer", "default", "avoid", "never"];
+
+    /// Parses a keyword.
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "always" => StateSelect::Always,
+            "prefer" => StateSelect::Prefer,
+            "default" => StateSelect::Default,
+            "avoid" => StateSelect::Avoid,
+            "never" => StateSelect::Never,
+            _ => return None,
+        })
+    }
+}
+
+/// What a component instantiates.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ComponentKind {
+    /// A library or user-defined type: `type: "Resistor"`.
+    Type(Spanned<String>),
+    /// A subsystem file: `file: "subsystems/engine.ron"` (relative to the including file).
+    File {
+        /// The path as written.
+        path: Spanned<String>,
+        /// The loaded file, if it could be loaded.
+        file: Option<FileIdx>,
+    },
+}
+
+/// A component instance (`components:` entry).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Component {
+    /// Instance name.
+    pub name: Name,
+    /// Span of the `(...)` struct.
+    pub span: Span,
+    /// `type` or `file`; `None` only if the file had an error here (both or neither given).
+    pub kind: Option<ComponentKind>,
+    /// `params: { name: value }`.
+    pub params: Vec<Binding>,
+    /// `start: { var: value }`.
+    pub start: Vec<Binding>,
+    /// `fixed: [var, ...]`: start values that are fixed (initial equations).
+    pub fixed: Vec<Name>,
+    /// `state_select: { var: "prefer" }`.
+    pub state_select: Vec<(Name, Spanned<StateSelect>)>,
+    /// Optional documentation.
+    pub doc: Option<Spanned<String>>,
+}
+
+/// An exposed port (`ports:` entry of a model): `"inlet": "R1.p"`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PortAlias {
+    /// The exposed name.
+    pub name: Name,
+    /// The inner port it refers to.
+    pub target: PortPath,
+}
+
+/// Physical domain of a user-type port.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Domain {
+    /// `"heat"`.
+    Heat,
+    /// `"gas"` (fluid).
+    Gas,
+    /// `"liquid"` (fluid).
+    Liquid,
+    /// `"shaft"`.
+    Shaft,
+    /// `"electrical"`.
+    Electrical,
+    /// `"signal_in"`.
+    SignalIn,
+    /// `"signal_out"`.
+    SignalOut,
+}
+
+impl Domain {
+    /// The names accepted in files.
+    pub const NAMES: &'static [&'static str] = &[
+        "heat",
+        "gas",
+        "liquid",
+        "shaft",
+        "electrical",
+        "signal_in",
+        "signal_out",
+    ];
+
+    /// Parses a domain name.
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "heat" => Domain::Heat,
+            "gas" => Domain::Gas,
+            "liquid" => Domain::Liquid,
+            "shaft" => Domain::Shaft,
+            "electrical" => Domain::Electrical,
+            "signal_in" => Domain::SignalIn,
+            "signal_out" => Domain::SignalOut,
+            _ => return None,
+        })
+    }
+
+    /// The file name of this domain.
+    pub fn as_str(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    /// True for `gas` and `liquid` (which take a `medium`).
+    pub fn is_fluid(self) -> bool {
+        matches!(self, Domain::Gas | Domain::Liquid)
+    }
+}
+
+/// A port of a user-defined type.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PortDecl {
+    /// Port name.
+    pub name: Name,
+    /// Span of the `(...)` struct.
+    pub span: Span,
+    /// Domain (`None` if it was missing or invalid, which is reported).
+    pub domain: Option<Spanned<Domain>>,
+    /// Medium name for fluid ports, e.g. `"Air"`.
+    pub medium: Option<Spanned<String>>,
+    /// Optional documentation.
+    pub doc: Option<Spanned<String>>,
+}
+
+/// A parameter declaration of a user-defined type.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamDecl {
+    /// Parameter name.
+    pub name: Name,
+    /// Span of the `(...)` struct.
+    pub span: Span,
+    /// Default value.
+    pub default: Option<Value>,
+    /// Unit string, e.g. `"m"`.
+    pub unit: Option<Spanned<String>>,
+    /// Lower bound.
+    pub min: Option<Value>,
+    /// Upper bound.
+    pub max: Option<Value>,
+    /// Optional documentation.
+    pub doc: Option<Spanned<String>>,
+}
+
+/// A variable declaration of a user-defined type.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VarDecl {
+    /// Variable name.
+    pub name: Name,
+    /// Span of the `(...)` struct.
+    pub span: Span,
+    /// Start (initial guess / initial value).
+    pub start: Option<Value>,
+    /// Unit string.
+    pub unit: Option<Spanned<String>>,
+    /// Whether the start value is fixed.
+    pub fixed: Option<Spanned<bool>>,
+    /// State selection preference.
+    pub state_select: Option<Spanned<StateSelect>>,
+    /// Nominal magnitude (scaling).
+    pub nominal: Option<Value>,
+    /// Lower bound.
+    pub min: Option<Value>,
+    /// Upper bound.
+    pub max: Option<Value>,
+    /// Optional documentation.
+    pub doc: Option<Spanned<String>>,
+}
+
+/// A user-defined component type written as equations (`types:` entry).
+#[derive(Clone, Debug, PartialEq)]
+pub struct UserType {
+    /// Type name (used as `type: "Name"` by components).
+    pub name: Name,
+    /// Span of the `(...)` struct.
+    pub span: Span,
+    /// Optional documentation.
+    pub doc: Option<Spanned<String>>,
+    /// Ports.
+    pub ports: Vec<PortDecl>,
+    /// Parameters.
+    pub parameters: Vec<ParamDecl>,
+    /// Variables.
+    pub variables: Vec<VarDecl>,
+    /// Equations (not parsed here).
+    pub equations: Vec<Equation>,
+    /// Initial equations (not parsed here).
+    pub initial_equations: Vec<Equation>,
+}
+
+/// Simulation settings (`experiment:`).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Experiment {
+    /// Span of the `(...)` struct.
+    pub span: Span,
+    /// Start time (default 0).
+    pub start_time: Option<Spanned<f64>>,
+    /// Stop time (> start time).
+    pub stop_time: Option<Spanned<f64>>,
+    /// Relative tolerance (> 0).
+    pub rtol: Option<Spanned<f64>>,
+    /// Absolute tolerance (> 0).
+    pub atol: Option<Spanned<f64>>,
+    /// Output sample interval (> 0).
+    pub output_interval: Option<Spanned<f64>>,
+    /// Maximum step size (> 0).
+    pub max_step: Option<Spanned<f64>>,
+    /// Solver name (interpreted by the simulator).
+    pub solver: Option<Spanned<String>>,
+}
+
+/// One parsed model file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelFile {
+    /// Its source file.
+    pub file: FileId,
+    /// Span of the whole `Model(...)` value.
+    pub span: Span,
+    /// Netlist path prefix of the first instance that included this file (`""` for the root).
+    pub instance_path: String,
+    /// Optional documentation.
+    pub doc: Option<Spanned<String>>,
+    /// Model parameters, in file order.
+    pub parameters: Vec<Parameter>,
+    /// Components, in file order.
+    pub components: Vec<Component>,
+    /// Connection sets.
+    pub connections: Vec<Connection>,
+    /// Ports exposed when used as a subsystem.
+    pub ports: Vec<PortAlias>,
+    /// User-defined types.
+    pub types: Vec<UserType>,
+    /// Extra initial equations on netlist paths.
+    pub initial_equations: Vec<Equation>,
+    /// Paths initialized in steady state (`""` or `"*"` = whole model).
+    pub steady_state: Vec<Spanned<String>>,
+    /// Simulation settings.
+    pub experiment: Option<Experiment>,
+}
+
+impl ModelFile {
+    /// An empty model for `file`.
+    pub fn empty(file: FileId, span: Span) -> Self {
+        ModelFile {
+            file,
+            span,
+            instance_path: String::new(),
+            doc: None,
+            parameters: Vec::new(),
+            components: Vec::new(),
+            connections: Vec::new(),
+            ports: Vec::new(),
+            types: Vec::new(),
+            initial_equations: Vec::new(),
+            steady_state: Vec::new(),
+            experiment: None,
+        }
+    }
+
+    /// The component named `name`.
+    pub fn component(&self, name: &str) -> Option<&Component> {
+        self.components.iter().find(|c| c.name.value == name)
+    }
+
+    /// The user type named `name`.
+    pub fn user_type(&self, name: &str) -> Option<&UserType> {
+        self.types.iter().find(|t| t.name.value == name)
+    }
+
+    /// The exposed port named `name`.
+    pub fn port(&self, name: &str) -> Option<&PortAlias> {
+        self.ports.iter().find(|p| p.name.value == name)
+    }
+}
