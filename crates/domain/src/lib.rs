@@ -5,3 +5,17 @@
 //! equations, and the registry that maps type names to components.
 //!
 //! **Never:** reads files or knows about the netlist format; never does numerics.
+
+mod build;
+mod decl;
+mod port;
+mod registry;
+mod text;
+
+pub use build::{
+    BuildError, Builder, Component, EqOrigin, ParamValue, Sink, VarAttrs, VarOverrides,
+};
+pub use decl::{ComponentDecl, ParamDecl, ParamDefault, ParamKind, StateSelect, VarDoc};
+pub use port::{Domain, MediumSpec, PortDecl, PortVar, VarKind};
+pub use registry::Registry;
+pub use text::TextComponent;
