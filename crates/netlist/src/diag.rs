@@ -247,6 +247,16 @@ impl Diagnostic {
             self.code.id,
             self.message
         );
+        if sources.get(self.primary.file).is_none() {
+            // No source text (e.g. the root file could not be read): message and hints only.
+            for n in &self.notes {
+                let _ = writeln!(out, "{pad} = note: {n}");
+            }
+            if let Some(h) = &self.hint {
+                let _ = writeln!(out, "{pad} = hint: {h}");
+            }
+            return out;
+        }
         let _ = writeln!(out, "{pad}--> {}", sources.location(self.primary));
         let _ = writeln!(out, "{pad} |");
         snippet(

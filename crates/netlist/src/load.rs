@@ -4,7 +4,7 @@ use crate::convert::Ctx;
 use crate::diag::{codes, did_you_mean, Diagnostic};
 use crate::schema::{ComponentKind, FileIdx, ModelFile, PortPath};
 use crate::span::{FileId, SourceMap, Span};
-use crate::syntax;
+use crate::syntax::{self, SyntaxError};
 use std::collections::HashMap;
 use std::path::{Component as PathComp, Path, PathBuf};
 
@@ -46,9 +46,13 @@ pub struct LoadOptions {
     pub display_base: Option<PathBuf>,
 }
 
-/// Loads the model file at `path` and its subsystems. Returns the netlist if the root file could be
-/// read and parsed, plus every diagnostic found (the netlist may still contain errors: check
-/// `diags.iter().any(Diagnostic::is_error)`).
+/// Loads the model file at `path` and its subsystems (rust-analyzer style).
+///
+/// Returns the netlist whenever the root file could be read, plus every diagnostic found. The
+/// netlist may be partial when there are errors (check `diags.iter().any(Diagnostic::is_error)`
+/// before compiling): if the root file has a syntax error its [`ModelFile`] is empty; a subsystem
+/// file that could not be loaded or parsed leaves its component's `file: None`. `None` is returned
+/// only when the root file cannot be read (the diagnostic then has no source text).
 pub fn load(path: impl AsRef<Path>) -> (Option<Netlist>, Vec<Diagnostic>) {
     load_with(path, &LoadOptions::default())
 }
@@ -167,7 +171,18 @@ impl<'o> Loader<'o> {
     ) -> Option<FileIdx> {
         let id = self.sources.add(name, path, text);
         let text = self.sources.text(id).to_string();
-        let tree = syntax_check(&text, id, &mut self.diags)?;
+        let canon = path.canonicalize().unwrap_or_else(|_| normalize(path));
+        let Some(tree) = syntax_check(&text, id, &mut self.diags) else {
+            self.by_canon.insert(canon, None);
+            if included_by.is_none() && self.files.is_empty() {
+                // The root: keep an empty model so the caller still gets the source map.
+                let mut m = ModelFile::empty(id, Span::new(id, 0, 0));
+                m.instance_path = prefix;
+                self.files.push(m);
+                return Some(FileIdx(0));
+            }
+            return None;
+        };
         let mut ctx = Ctx {
             src: &text,
             file: id,
@@ -178,7 +193,6 @@ impl<'o> Loader<'o> {
         self.diags.append(&mut ctx.diags);
         let idx = FileIdx(self.files.len());
         self.files.push(model);
-        let canon = path.canonicalize().unwrap_or_else(|_| normalize(path));
         self.by_canon.insert(canon.clone(), Some(idx));
         self.stack.push((canon, name.to_string(), included_by));
         self.load_subsystems(idx, path);
@@ -408,7 +422,24 @@ fn syntax_check(text: &str, id: FileId, diags: &mut Vec<Diagnostic>) -> Option<s
                 }
                 Ok(_) => d = d.with_primary_label("here"),
             }
+            if let Err(SyntaxError {
+                help: Some((s, h)), ..
+            }) = res
+            {
+                d = d.with_label(*s, h.clone());
+            }
             diags.push(d);
+        }
+    }
+    if let (
+        Err(SyntaxError {
+            help: Some((s, h)), ..
+        }),
+        Some(d),
+    ) = (&ours, diags.last_mut())
+    {
+        if d.code == codes::SYNTAX && !d.labels.iter().any(|(ls, _)| ls == s) {
+            d.labels.push((*s, h.clone()));
         }
     }
     ours.ok()

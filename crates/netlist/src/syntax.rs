@@ -14,6 +14,8 @@ const MAX_DEPTH: usize = 100;
 pub(crate) struct SyntaxError {
     pub msg: String,
     pub span: Span,
+    /// Optional secondary location with a suggestion (e.g. where a `,` is probably missing).
+    pub help: Option<(Span, String)>,
 }
 
 /// A parsed value with its span.
@@ -114,6 +116,7 @@ impl<'a> Lexer<'a> {
         SyntaxError {
             msg: msg.into(),
             span: Span::new(self.file, start, end),
+            help: None,
         }
     }
 
@@ -397,6 +400,7 @@ impl<'a> Lexer<'a> {
             None => Err(SyntaxError {
                 msg: format!("invalid number `{}`", &self.src[start..i]),
                 span,
+                help: None,
             }),
         }
     }
@@ -407,11 +411,14 @@ struct Parser<'a> {
     lex: Lexer<'a>,
     tok: Tok,
     span: Span,
+    /// End offset of the previously consumed token.
+    prev_end: usize,
 }
 
 impl<'a> Parser<'a> {
     fn bump(&mut self) -> Result<(Tok, Span), SyntaxError> {
         let next = self.lex.next()?;
+        self.prev_end = self.span.end;
         Ok((
             std::mem::replace(&mut self.tok, next.0),
             std::mem::replace(&mut self.span, next.1),
@@ -419,9 +426,23 @@ impl<'a> Parser<'a> {
     }
 
     fn unexpected(&self, expected: &str) -> SyntaxError {
+        let mut help = None;
+        if expected.starts_with("`,`")
+            && self
+                .lex
+                .src
+                .get(self.prev_end..self.span.start)
+                .is_some_and(|gap| gap.contains('\n'))
+        {
+            help = Some((
+                Span::new(self.lex.file, self.prev_end, self.prev_end),
+                "a `,` is probably missing here".to_string(),
+            ));
+        }
         SyntaxError {
             msg: format!("expected {expected}, found {}", tok_desc(&self.tok)),
             span: self.span,
+            help,
         }
     }
 
@@ -448,6 +469,7 @@ impl<'a> Parser<'a> {
             return Err(SyntaxError {
                 msg: format!("nesting deeper than {MAX_DEPTH} levels"),
                 span: self.span,
+                help: None,
             });
         }
         let start = self.span;
@@ -604,7 +626,12 @@ pub(crate) fn parse(src: &str, file: FileId) -> Result<SVal, SyntaxError> {
     let mut lex = Lexer { src, pos: 0, file };
     // Skip a leading `#![enable(...)]` extension attribute line is not supported: report it.
     let (tok, span) = lex.next()?;
-    let mut p = Parser { lex, tok, span };
+    let mut p = Parser {
+        lex,
+        tok,
+        span,
+        prev_end: 0,
+    };
     let v = p.value(0)?;
     if p.tok != Tok::Eof {
         return Err(p.unexpected("end of file"));
