@@ -258,6 +258,31 @@ impl Incidence {
         (0..self.n_eqs() as u32).map(EqId)
     }
 
+    /// Grow the column count (new variables have no entries). Crate-internal.
+    pub(crate) fn grow_vars(&mut self, n_vars: usize) {
+        if n_vars > self.n_vars {
+            self.n_vars = n_vars;
+        }
+    }
+
+    /// Append a row of already deduplicated, in-range entries. Crate-internal; the caller
+    /// guarantees the invariants and the id range.
+    pub(crate) fn push_row_raw(&mut self, entries: &[(VarId, bool)]) -> EqId {
+        let row = self.n_eqs();
+        let any_flag = entries.iter().any(|e| e.1);
+        if any_flag && self.solvable.is_none() {
+            self.solvable = Some(vec![false; self.vars.len()]);
+        }
+        for &(v, f) in entries {
+            self.vars.push(v);
+            if let Some(fl) = &mut self.solvable {
+                fl.push(f);
+            }
+        }
+        self.offsets.push(self.vars.len() as u32);
+        EqId::from_idx(row)
+    }
+
     /// Column view: for each variable, the equations containing it (ascending). `O(entries)`.
     pub fn transpose(&self) -> Transpose {
         let mut counts = vec![0u32; self.n_vars + 1];

@@ -17,6 +17,7 @@ mod error;
 mod ids;
 mod incidence;
 mod matching;
+mod pantelides;
 pub mod verify;
 
 pub use blt::{blt, dependency_graph, Block, Blt};
@@ -28,6 +29,9 @@ pub use error::{Result, StructureError};
 pub use ids::{EqId, VarId, MAX_IDS};
 pub use incidence::{Incidence, IncidenceBuilder, Transpose};
 pub use matching::{maximum_matching, MatchOptions, Matching};
+pub use pantelides::{
+    pantelides, pantelides_with, DiffRequest, PantelidesOptions, PantelidesResult,
+};
 
 /// Placeholder until the tearing module lands.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

@@ -117,8 +117,14 @@ impl Matching {
         self.var_to_eq[var.idx()] = Some(eq);
     }
 
+    /// Unmatch `eq` (and its partner). Id must be in range.
+    pub(crate) fn unset_eq(&mut self, eq: EqId) {
+        if let Some(v) = self.eq_to_var[eq.idx()].take() {
+            self.var_to_eq[v.idx()] = None;
+        }
+    }
+
     /// Grow to `n_eqs` x `n_vars` (new entries unmatched); never shrinks.
-    #[allow(dead_code)]
     pub(crate) fn grow(&mut self, n_eqs: usize, n_vars: usize) {
         if n_eqs > self.eq_to_var.len() {
             self.eq_to_var.resize(n_eqs, None);

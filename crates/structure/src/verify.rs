@@ -194,3 +194,81 @@ pub fn verify_tearing(
     }
     Ok(())
 }
+
+/// Check a Pantelides result: derivative tables are mutually inverse, each differentiated
+/// equation's incidence is within `vars(e) ∪ der(vars(e))`, `diff_count` matches the chains,
+/// and the matching is valid, pairs every highest-order equation with a highest-derivative
+/// variable and matches nothing else. `O(E + n)`.
+pub fn verify_pantelides(r: &crate::PantelidesResult) -> Result<()> {
+    let inc = &r.incidence;
+    let (ne, nv) = (inc.n_eqs(), inc.n_vars());
+    if r.der_of.len() != nv
+        || r.anti_der.len() != nv
+        || r.eq_der.len() != ne
+        || r.eq_anti.len() != ne
+    {
+        return fail("table sizes disagree with incidence".into());
+    }
+    if r.diff_count.len() != r.n_orig_eqs || r.n_orig_eqs > ne || r.n_orig_vars > nv {
+        return fail("original sizes inconsistent".into());
+    }
+    for v in 0..nv {
+        if let Some(d) = r.der_of[v] {
+            if r.anti_der.get(d.idx()) != Some(&Some(VarId::from_idx(v))) {
+                return fail(format!("der_of/anti_der disagree at v{v}"));
+            }
+        }
+        if let Some(a) = r.anti_der[v] {
+            if r.der_of.get(a.idx()) != Some(&Some(VarId::from_idx(v))) {
+                return fail(format!("anti_der/der_of disagree at v{v}"));
+            }
+        }
+    }
+    let mut stamp = vec![u32::MAX; nv];
+    for e in 0..ne {
+        let eid = EqId::from_idx(e);
+        if let Some(d) = r.eq_der[e] {
+            if r.eq_anti.get(d.idx()) != Some(&Some(eid)) {
+                return fail(format!("eq_der/eq_anti disagree at {eid}"));
+            }
+            for &v in inc.vars(eid) {
+                stamp[v.idx()] = e as u32;
+                if let Some(dv) = r.der_of[v.idx()] {
+                    stamp[dv.idx()] = e as u32;
+                }
+            }
+            for &w in inc.vars(d) {
+                if stamp[w.idx()] != e as u32 {
+                    return fail(format!("{d} = d/dt {eid} contains unrelated {w}"));
+                }
+            }
+        }
+        if let Some(a) = r.eq_anti[e] {
+            if r.eq_der.get(a.idx()) != Some(&Some(eid)) {
+                return fail(format!("eq_anti/eq_der disagree at {eid}"));
+            }
+        } else if e >= r.n_orig_eqs {
+            return fail(format!("new equation {eid} has no antiderivative"));
+        }
+    }
+    for (e, &c) in r.diff_count.iter().enumerate() {
+        let len = r.eq_chain(EqId::from_idx(e)).len() as u32 - 1;
+        if len != c {
+            return fail(format!("diff_count[e{e}] = {c} but chain has {len}"));
+        }
+    }
+    verify_matching(inc, &r.matching)?;
+    for e in 0..ne {
+        let eid = EqId::from_idx(e);
+        let mv = r.matching.var_of(eid);
+        match (r.eq_der[e].is_none(), mv) {
+            (true, None) => return fail(format!("highest equation {eid} unmatched")),
+            (false, Some(v)) => return fail(format!("differentiated {eid} still matched to {v}")),
+            (true, Some(v)) if r.der_of[v.idx()].is_some() => {
+                return fail(format!("{eid} matched to non-highest {v}"))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
