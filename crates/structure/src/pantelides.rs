@@ -150,8 +150,8 @@ pub(crate) fn check_der_chains(
     }
     // Walk chains from their bases; anything unreached lies on a cycle.
     let mut reached = vec![false; n_vars];
-    for v in 0..n_vars {
-        if anti[v].is_none() {
+    for (v, a) in anti.iter().enumerate() {
+        if a.is_none() {
             let mut cur = Some(VarId::from_idx(v));
             while let Some(c) = cur {
                 reached[c.idx()] = true;
@@ -481,8 +481,8 @@ fn structural_precheck(
 ) -> Result<()> {
     let n = der_of.len();
     let mut base = vec![VarId(0); n];
-    for v in 0..n {
-        if anti_der[v].is_none() {
+    for (v, a) in anti_der.iter().enumerate() {
+        if a.is_none() {
             let mut cur = Some(VarId::from_idx(v));
             while let Some(c) = cur {
                 base[c.idx()] = VarId::from_idx(v);
@@ -590,7 +590,7 @@ mod tests {
             q.structural
                 .iter()
                 .copied()
-                .filter(|v| q.der_of.iter().any(|d| *d == Some(*v)) && !q.vars.contains(v))
+                .filter(|v| q.der_of.contains(&Some(*v)) && !q.vars.contains(v))
                 .collect()
         })
         .unwrap();
