@@ -6,3 +6,20 @@
 //! partial derivatives.
 //!
 //! **Never:** knows about components, ports or netlists.
+//!
+//! Units are SI everywhere: K, Pa, kg/m³, J/kg, J/(kg·K), Pa·s, W/(m·K), kg/s.
+//!
+//! Every function is written once, generically over [`ad::Scalar`]; the `f64` instance is the
+//! plain Rust function and the hyper-dual instance gives exact partial derivatives of any order
+//! (see [`ad`]). Physics, sources and validation: `docs/physics/media.md`.
+
+pub mod ad;
+pub mod atmos;
+pub mod error;
+pub mod flow;
+pub mod gas;
+pub mod heat;
+pub mod turbo;
+
+pub use error::MediaError;
+pub use gas::{Gas, GasProp};
