@@ -13,17 +13,21 @@
 
 mod blt;
 mod dm;
+mod dummy;
 mod error;
 mod ids;
 mod incidence;
 mod matching;
-mod pantelides;
+pub(crate) mod pantelides;
 pub mod verify;
 
 pub use blt::{blt, dependency_graph, Block, Blt};
 pub use dm::{
     dulmage_mendelsohn, over_determined_subset, smallest_offending_subset, under_determined_subset,
     DmDecomposition, Offending, OffendingKind,
+};
+pub use dummy::{
+    dummy_derivatives, dummy_derivatives_checked, DummyDerivatives, LevelChoice, StatePriority,
 };
 pub use error::{Result, StructureError};
 pub use ids::{EqId, VarId, MAX_IDS};

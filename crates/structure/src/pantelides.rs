@@ -510,7 +510,7 @@ fn structural_precheck(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::verify::verify_pantelides;
 
