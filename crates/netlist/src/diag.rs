@@ -87,6 +87,8 @@ pub mod codes {
     pub const DUPLICATE_PATH: Code = Code::new("E0303", "duplicate-path");
     /// A path into a subsystem names a port the subsystem does not expose.
     pub const UNKNOWN_SUBSYSTEM_PORT: Code = Code::new("E0304", "unknown-subsystem-port");
+    /// `params` of a subsystem instance names a parameter the subsystem file does not declare.
+    pub const UNKNOWN_SUBSYSTEM_PARAM: Code = Code::new("E0307", "unknown-subsystem-parameter");
     /// A `fixed` variable has no `start` value.
     pub const FIXED_WITHOUT_START: Code = Code::new("E0305", "fixed-without-start");
     /// An experiment setting is out of range.
@@ -119,6 +121,7 @@ pub mod codes {
         SHORT_CONNECTION,
         DUPLICATE_PATH,
         UNKNOWN_SUBSYSTEM_PORT,
+        UNKNOWN_SUBSYSTEM_PARAM,
         FIXED_WITHOUT_START,
         BAD_EXPERIMENT,
         BAD_EQUATION,

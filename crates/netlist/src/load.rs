@@ -30,6 +30,35 @@ impl Netlist {
         self.files.get(idx.0)
     }
 
+    /// Every model-file instance in the hierarchy, depth first in file order: `(instance path,
+    /// file)`, starting with `("", root)`; e.g. `("eng1.hpc", FileIdx(2))`. Subsystems that could
+    /// not be loaded (missing file, syntax error, include cycle) are skipped.
+    pub fn instances(&self) -> Vec<(String, FileIdx)> {
+        let mut out = Vec::new();
+        let mut stack = vec![(String::new(), self.root, 0usize)];
+        while let Some((path, idx, depth)) = stack.pop() {
+            let Some(m) = self.file(idx) else { continue };
+            out.push((path.clone(), idx));
+            if depth > 64 {
+                continue;
+            }
+            for c in m.components.iter().rev() {
+                if let Some(ComponentKind::File {
+                    file: Some(sub), ..
+                }) = &c.kind
+                {
+                    let p = if path.is_empty() {
+                        c.name.value.clone()
+                    } else {
+                        format!("{path}.{}", c.name.value)
+                    };
+                    stack.push((p, *sub, depth + 1));
+                }
+            }
+        }
+        out
+    }
+
     /// Display name of a model file.
     pub fn file_name(&self, idx: FileIdx) -> &str {
         self.file(idx)
@@ -341,6 +370,57 @@ impl<'o> Loader<'o> {
                     .with_hint(hint),
                 );
             };
+            // `params` of a subsystem instance set the subsystem's model parameters.
+            for c in &m.components {
+                let Some(ComponentKind::File {
+                    file: Some(sub), ..
+                }) = &c.kind
+                else {
+                    continue;
+                };
+                let Some(sm) = self.files.get(sub.0) else {
+                    continue;
+                };
+                for b in &c.params {
+                    if sm.parameters.iter().any(|p| p.name.value == b.name.value) {
+                        continue;
+                    }
+                    let names: Vec<&str> = sm
+                        .parameters
+                        .iter()
+                        .map(|p| p.name.value.as_str())
+                        .collect();
+                    let hint = match did_you_mean(&b.name.value, &names) {
+                        Some(s) => format!("did you mean `{s}`?"),
+                        None if names.is_empty() => {
+                            format!("`{}` declares no `parameters`", self.sources.name(sm.file))
+                        }
+                        None => format!("its parameters: {}", names.join(", ")),
+                    };
+                    let local = format!("{}.{}", c.name.value, b.name.value);
+                    let path = if m.instance_path.is_empty() {
+                        local
+                    } else {
+                        format!("{}.{local}", m.instance_path)
+                    };
+                    new.push(
+                        Diagnostic::error(
+                            codes::UNKNOWN_SUBSYSTEM_PARAM,
+                            format!(
+                                "subsystem `{}` has no parameter `{}`",
+                                c.name.value, b.name.value
+                            ),
+                            b.name.span,
+                        )
+                        .with_primary_label(format!(
+                            "not a parameter of `{}`",
+                            self.sources.name(sm.file)
+                        ))
+                        .with_path(path)
+                        .with_hint(hint),
+                    );
+                }
+            }
             for (i, conn) in m.connections.iter().enumerate() {
                 for pp in &conn.paths {
                     check(pp, &format!("connections[{i}]"), &mut new);

@@ -239,3 +239,19 @@ fn compiler_can_build_diagnostics() {
     );
     assert!(r.contains("= hint: did you mean `Resistor`?"), "{r}");
 }
+
+#[test]
+fn number_forms_accepted_by_both_parsers() {
+    for lit in [
+        "0x1F", "1_000.5", "+1", "-inf", "NaN", "1e3", "1E-3", ".5", "10", "-0.0", "inf",
+    ] {
+        let (n, d) = load_str("mem.ron", &format!("Model(parameters: {{ \"a\": {lit} }})"));
+        let n = n.unwrap();
+        assert!(d.is_empty(), "{lit}: {}", render_all(&d, &n.sources));
+        let v = n.root_file().parameters[0].value.as_number().unwrap();
+        assert!(v.is_nan() || v.abs() > 0.0 || lit == "-0.0", "{lit} -> {v}");
+    }
+    let n = ok("Model(parameters: { \"a\": 0x1F, \"b\": 1_000.5 })");
+    assert_eq!(n.root_file().parameters[0].value.as_number(), Some(31.0));
+    assert_eq!(n.root_file().parameters[1].value.as_number(), Some(1000.5));
+}

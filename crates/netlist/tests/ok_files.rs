@@ -70,3 +70,17 @@ fn subsystem_instanced_twice_loads_once() {
         "models/tests/ok/netlist_sub_part.ron"
     );
 }
+
+#[test]
+fn instances_walk_the_hierarchy() {
+    let n = load_ok("netlist_sub_main.ron");
+    let inst: Vec<(String, usize)> = n.instances().into_iter().map(|(p, f)| (p, f.0)).collect();
+    assert_eq!(
+        inst,
+        [
+            ("".to_string(), 0),
+            ("fast".to_string(), 1),
+            ("slow".to_string(), 1)
+        ]
+    );
+}
