@@ -19,6 +19,7 @@ mod ids;
 mod incidence;
 mod matching;
 pub(crate) mod pantelides;
+mod tearing;
 pub mod verify;
 
 pub use blt::{blt, dependency_graph, Block, Blt};
@@ -36,14 +37,4 @@ pub use matching::{maximum_matching, MatchOptions, Matching};
 pub use pantelides::{
     pantelides, pantelides_with, DiffRequest, PantelidesOptions, PantelidesResult,
 };
-
-/// Placeholder until the tearing module lands.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct TearingResult {
-    /// Tear variables.
-    pub tear_vars: Vec<VarId>,
-    /// Residual equations.
-    pub residuals: Vec<EqId>,
-    /// Assignments.
-    pub assignments: Vec<(EqId, VarId)>,
-}
+pub use tearing::{tear, TearingResult};
