@@ -1,6 +1,6 @@
 //! Diagnostics: errors and warnings with spans, rendered in rustc style.
 
-use crate::span::{SourceMap, Span};
+use crate::span::{FileId, SourceMap, Span};
 use std::fmt::Write as _;
 
 /// How serious a diagnostic is.
@@ -262,20 +262,41 @@ impl Diagnostic {
         }
         let _ = writeln!(out, "{pad}--> {}", sources.location(self.primary));
         let _ = writeln!(out, "{pad} |");
-        snippet(
-            &mut out,
-            sources,
-            self.primary,
-            '^',
-            &self.primary_label,
-            width,
-        );
-        for (s, label) in &self.labels {
-            if s.file != self.primary.file {
-                let _ = writeln!(out, "{pad}::: {}", sources.location(*s));
+        // Group markers by (file, line); the primary's file comes first, in line order, with `...`
+        // between non-adjacent lines; labels in other files follow under a `:::` header.
+        let mut groups: Vec<(FileId, usize, Span, Vec<Marker>)> = Vec::new();
+        let all = std::iter::once((self.primary, '^', self.primary_label.as_str()))
+            .chain(self.labels.iter().map(|(s, l)| (*s, '-', l.as_str())));
+        for (span, mark, label) in all {
+            let line = sources.line_col(span).0;
+            let m = Marker::new(sources, span, mark, label);
+            match groups.iter_mut().find(|g| g.0 == span.file && g.1 == line) {
+                Some(g) => g.3.push(m),
+                None => groups.push((span.file, line, span, vec![m])),
             }
-            let _ = writeln!(out, "{pad} |");
-            snippet(&mut out, sources, *s, '-', label, width);
+        }
+        let pfile = self.primary.file;
+        groups.sort_by_key(|g| {
+            (
+                g.0 != pfile,
+                if g.0 == pfile { FileId(0) } else { g.0 },
+                g.1,
+            )
+        });
+        let mut prev: Option<(FileId, usize)> = None;
+        for (file, line, span, markers) in groups {
+            match prev {
+                Some((pf, _)) if pf != file => {
+                    let _ = writeln!(out, "{pad}::: {}", sources.location(span));
+                    let _ = writeln!(out, "{pad} |");
+                }
+                Some((_, pl)) if line > pl + 1 => {
+                    let _ = writeln!(out, "...");
+                }
+                _ => {}
+            }
+            snippet(&mut out, sources, span, markers, width);
+            prev = Some((file, line));
         }
         if let Some(p) = &self.netlist_path {
             let _ = writeln!(out, "{pad} = path: {p}");
@@ -290,40 +311,115 @@ impl Diagnostic {
     }
 }
 
+/// One underline under a source line: 0-based start column (chars), width, mark, label.
+struct Marker {
+    col: usize,
+    len: usize,
+    mark: char,
+    label: String,
+}
+
+impl Marker {
+    fn new(sources: &SourceMap, span: Span, mark: char, label: &str) -> Self {
+        let Some(f) = sources.get(span.file) else {
+            return Marker {
+                col: 0,
+                len: 1,
+                mark,
+                label: label.to_string(),
+            };
+        };
+        let (line, col) = f.line_col(span.start);
+        let line_chars = f.line_text(line).chars().count();
+        let (end_line, end_col) = f.line_col(span.end);
+        let len = if end_line == line {
+            end_col.saturating_sub(col)
+        } else {
+            (line_chars + 1).saturating_sub(col)
+        }
+        .max(1);
+        Marker {
+            col: col - 1,
+            len,
+            mark,
+            label: label.to_string(),
+        }
+    }
+}
+
+/// Writes the source line of `span` and the markers under it (rustc style: the rightmost label
+/// inline, the others hanging below on `|` stems).
 fn snippet(
     out: &mut String,
     sources: &SourceMap,
     span: Span,
-    mark: char,
-    label: &str,
+    mut markers: Vec<Marker>,
     width: usize,
 ) {
     let Some(f) = sources.get(span.file) else {
         return;
     };
-    let (line, col) = f.line_col(span.start);
+    let (line, _) = f.line_col(span.start);
     let text = f.line_text(line);
     let shown: String = text
         .chars()
         .map(|c| if c == '\t' { ' ' } else { c })
         .collect();
-    let line_chars = shown.chars().count();
-    let (end_line, end_col) = f.line_col(span.end);
-    let n = if end_line == line {
-        end_col.saturating_sub(col)
-    } else {
-        (line_chars + 1).saturating_sub(col)
-    }
-    .max(1);
     let _ = writeln!(out, "{line:>width$} | {shown}");
-    let mut m = String::new();
-    m.push_str(&" ".repeat(col - 1));
-    m.extend(std::iter::repeat_n(mark, n));
-    if !label.is_empty() {
-        m.push(' ');
-        m.push_str(label);
+    let pad = " ".repeat(width);
+    markers.sort_by_key(|m| (m.col, std::cmp::Reverse(m.len)));
+    let mut row: Vec<char> = Vec::new();
+    let put = |row: &mut Vec<char>, at: usize, c: char| {
+        if row.len() <= at {
+            row.resize(at + 1, ' ');
+        }
+        row[at] = c;
+    };
+    for m in &markers {
+        for k in m.col..m.col + m.len {
+            put(&mut row, k, m.mark);
+        }
     }
-    let _ = writeln!(out, "{} | {}", " ".repeat(width), m.trim_end());
+    // the rightmost marker's label goes inline
+    let mut hanging: Vec<&Marker> = Vec::new();
+    let last = markers.len().saturating_sub(1);
+    for (i, m) in markers.iter().enumerate() {
+        if m.label.is_empty() {
+            continue;
+        }
+        if i == last {
+            let s: String = row.iter().collect();
+            row = format!("{} {}", s.trim_end(), m.label).chars().collect();
+        } else {
+            hanging.push(m);
+        }
+    }
+    let _ = writeln!(out, "{pad} | {}", row.iter().collect::<String>().trim_end());
+    if hanging.is_empty() {
+        return;
+    }
+    let stems = |upto: usize| {
+        let mut r: Vec<char> = Vec::new();
+        for m in hanging.iter().take(upto) {
+            put(&mut r, m.col, '|');
+        }
+        r
+    };
+    let _ = writeln!(
+        out,
+        "{pad} | {}",
+        stems(hanging.len()).iter().collect::<String>().trim_end()
+    );
+    for i in (0..hanging.len()).rev() {
+        let mut r = stems(i);
+        let m = hanging[i];
+        if r.len() < m.col {
+            r.resize(m.col, ' ');
+        }
+        r.truncate(m.col);
+        r.extend(m.label.chars());
+        let _ = writeln!(out, "{pad} | {}", r.iter().collect::<String>().trim_end());
+    }
 }
 
 /// Renders many diagnostics, separated by blank lines.
@@ -354,10 +450,10 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
 
 /// The candidate closest to `name` by edit distance (case-insensitive matches win), if it is close
 /// enough to be a plausible typo (distance <= max(1, len/3)).
-pub fn did_you_mean<'a, I, S>(name: &str, candidates: I) -> Option<String>
+pub fn did_you_mean<I, S>(name: &str, candidates: I) -> Option<String>
 where
     I: IntoIterator<Item = S>,
-    S: AsRef<str> + 'a,
+    S: AsRef<str>,
 {
     let lower = name.to_lowercase();
     let mut best: Option<(usize, String)> = None;
