@@ -132,7 +132,10 @@ impl Hd {
         let k = self.k as usize;
         let mut delta = self;
         delta.c[0] = 0.0;
-        let mut out = Hd { c: [0.0; NC], k: self.k };
+        let mut out = Hd {
+            c: [0.0; NC],
+            k: self.k,
+        };
         out.c[0] = d[0];
         let mut pw = delta; // delta^j
         let mut fact = 1.0;
@@ -299,7 +302,11 @@ impl Scalar for Hd {
         let mut d = [0.0; MAX_ORDER + 1];
         let mut coef = 1.0;
         for (j, dj) in d.iter_mut().enumerate() {
-            *dj = if coef == 0.0 { 0.0 } else { coef * x.powi(n - j as i32) };
+            *dj = if coef == 0.0 {
+                0.0
+            } else {
+                coef * x.powi(n - j as i32)
+            };
             coef *= (n - j as i32) as f64;
         }
         self.lift(&d)
@@ -382,7 +389,11 @@ pub struct AdFn<K: Kernel> {
 impl<K: Kernel> AdFn<K> {
     /// The function itself (no derivative), named `name`.
     pub fn new(name: impl Into<String>, kernel: K) -> Self {
-        AdFn { kernel: Arc::new(kernel), name: name.into(), dirs: Vec::new() }
+        AdFn {
+            kernel: Arc::new(kernel),
+            name: name.into(),
+            dirs: Vec::new(),
+        }
     }
     /// Wraps into an `Arc<dyn ExternalFunction>`.
     pub fn shared(self) -> Arc<dyn ExternalFunction> {
@@ -446,31 +457,13 @@ impl<K: Kernel> ExternalFunction for AdFn<K> {
         dirs.push(i);
         let mut name = self.name.clone();
         let _ = write!(name, "/d{i}");
-        Some(Arc::new(AdFn { kernel: self.kernel.clone(), name, dirs }))
+        Some(Arc::new(AdFn {
+            kernel: self.kernel.clone(),
+            name,
+            dirs,
+        }))
     }
     fn check(&self, args: &[f64]) -> Result<(), String> {
         self.kernel.check(args)
     }
-}
-
-/// Defines a unit-struct [`Kernel`] from a generic function `fn f<S: Scalar>(a: &[S]) -> S` and a
-/// range check `fn(&[f64]) -> Result<(), String>`.
-#[macro_export]
-#[doc(hidden)]
-macro_rules! kernel {
-    ($ty:ident, $arity:expr, $f:path, $check:path) => {
-        #[derive(Clone, Copy, Debug)]
-        pub(crate) struct $ty;
-        impl $crate::ad::Kernel for $ty {
-            fn arity(&self) -> usize {
-                $arity
-            }
-            fn eval<S: $crate::ad::Scalar>(&self, a: &[S]) -> S {
-                $f(a)
-            }
-            fn check(&self, a: &[f64]) -> Result<(), String> {
-                $check(a)
-            }
-        }
-    };
 }

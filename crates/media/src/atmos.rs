@@ -42,7 +42,9 @@ pub const H_RANGE: (f64, f64) = (-5000.0, 84852.0);
 /// Lowest and highest geometric altitude, m.
 pub const Z_RANGE: (f64, f64) = (-5004.0, 86000.0);
 
-const HB: [f64; 8] = [0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0, 84852.0];
+const HB: [f64; 8] = [
+    0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0, 84852.0,
+];
 const LB: [f64; 7] = [-0.0065, 0.0, 0.001, 0.0028, 0.0, -0.0028, -0.002];
 
 /// Base temperatures and pressures of the layers, computed from the layer formulas.
@@ -115,16 +117,33 @@ pub struct AtmosState {
 
 fn state_from_tp(t_std: f64, p: f64, delta_t: f64) -> AtmosState {
     let t = t_std + delta_t;
-    AtmosState { t, p, rho: p / (R_AIR * t), a: (GAMMA_AIR * R_AIR * t).sqrt() }
+    AtmosState {
+        t,
+        p,
+        rho: p / (R_AIR * t),
+        a: (GAMMA_AIR * R_AIR * t).sqrt(),
+    }
 }
 
 fn check_dt(delta_t: f64) -> Result<(), MediaError> {
-    check_range("atmosphere temperature offset", "delta_t", delta_t, -100.0, 100.0)
+    check_range(
+        "atmosphere temperature offset",
+        "delta_t",
+        delta_t,
+        -100.0,
+        100.0,
+    )
 }
 
 /// USSA-76 state at **geopotential** altitude `h` (m′), temperature offset `delta_t` (K).
 pub fn atmosphere_geopotential(h: f64, delta_t: f64) -> Result<AtmosState, MediaError> {
-    check_range("USSA-76 (geopotential altitude)", "H", h, H_RANGE.0, H_RANGE.1)?;
+    check_range(
+        "USSA-76 (geopotential altitude)",
+        "H",
+        h,
+        H_RANGE.0,
+        H_RANGE.1,
+    )?;
     check_dt(delta_t)?;
     let (t, p) = tp_geopotential(h);
     Ok(state_from_tp(t, p, delta_t))
@@ -161,7 +180,11 @@ impl crate::ad::Kernel for AtmosKernel {
         2
     }
     fn eval<S: Scalar>(&self, a: &[S]) -> S {
-        let h = if self.geometric { to_geopotential(a[0]) } else { a[0] };
+        let h = if self.geometric {
+            to_geopotential(a[0])
+        } else {
+            a[0]
+        };
         let (t, p) = tp_geopotential(h);
         let t = t + a[1];
         match self.q {
@@ -173,11 +196,29 @@ impl crate::ad::Kernel for AtmosKernel {
     }
     fn check(&self, a: &[f64]) -> Result<(), String> {
         if self.geometric {
-            range_str("USSA-76 (geometric altitude)", "z", a[0], Z_RANGE.0, Z_RANGE.1)?;
+            range_str(
+                "USSA-76 (geometric altitude)",
+                "z",
+                a[0],
+                Z_RANGE.0,
+                Z_RANGE.1,
+            )?;
         } else {
-            range_str("USSA-76 (geopotential altitude)", "H", a[0], H_RANGE.0, H_RANGE.1)?;
+            range_str(
+                "USSA-76 (geopotential altitude)",
+                "H",
+                a[0],
+                H_RANGE.0,
+                H_RANGE.1,
+            )?;
         }
-        range_str("atmosphere temperature offset", "delta_t", a[1], -100.0, 100.0)
+        range_str(
+            "atmosphere temperature offset",
+            "delta_t",
+            a[1],
+            -100.0,
+            100.0,
+        )
     }
 }
 
@@ -191,7 +232,11 @@ pub fn atmosphere_function(q: AtmosQuantity, geometric: bool) -> Arc<dyn Externa
         AtmosQuantity::Rho => "rho",
         AtmosQuantity::A => "a",
     };
-    let conv = if geometric { "geometric" } else { "geopotential" };
+    let conv = if geometric {
+        "geometric"
+    } else {
+        "geopotential"
+    };
     AdFn::new(format!("ussa76.{tag}_{conv}"), AtmosKernel { q, geometric }).shared()
 }
 
@@ -306,5 +351,9 @@ pub fn flight_function(q: FlightQuantity, gamma: f64, r: f64) -> Arc<dyn Externa
         FlightQuantity::Pt => "pt",
         FlightQuantity::RamRecovery => "ram_recovery_mil_e_5007",
     };
-    AdFn::new(format!("flight.{tag}(gamma={gamma},R={r})"), FlightKernel { q, gamma, r }).shared()
+    AdFn::new(
+        format!("flight.{tag}(gamma={gamma},R={r})"),
+        FlightKernel { q, gamma, r },
+    )
+    .shared()
 }

@@ -56,12 +56,24 @@ pub fn check_range(
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
-        Err(MediaError::OutOfRange { what: what.to_string(), quantity, value, min: lo, max: hi })
+        Err(MediaError::OutOfRange {
+            what: what.to_string(),
+            quantity,
+            value,
+            min: lo,
+            max: hi,
+        })
     }
 }
 
 /// [`check_range`] with the error rendered as a string (the form [`t2t_expr::ExternalFunction::check`]
 /// wants).
-pub fn range_str(what: &str, quantity: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), String> {
+pub fn range_str(
+    what: &str,
+    quantity: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<(), String> {
     check_range(what, quantity, value, lo, hi).map_err(|e| e.to_string())
 }

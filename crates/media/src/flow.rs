@@ -75,7 +75,11 @@ pub struct OrificeGas {
 
 impl Default for OrificeGas {
     fn default() -> Self {
-        OrificeGas { gamma: 1.4, r: crate::atmos::R_AIR, dp_reg_rel: 0.005 }
+        OrificeGas {
+            gamma: 1.4,
+            r: crate::atmos::R_AIR,
+            dp_reg_rel: 0.005,
+        }
     }
 }
 
@@ -159,7 +163,15 @@ impl OrificeGas {
 /// Orifice mass flow from side 1 to side 2 (kg/s, negative for reverse flow): pressures `p1`,
 /// `p2` (Pa, stagnation upstream), temperatures `t1`, `t2` (K; the upstream one is used), flow
 /// area `area` (m²) and discharge coefficient `cd`. See the module docs for the regularisation.
-pub fn orifice_mdot(p1: f64, p2: f64, t1: f64, t2: f64, area: f64, cd: f64, gas: &OrificeGas) -> f64 {
+pub fn orifice_mdot(
+    p1: f64,
+    p2: f64,
+    t1: f64,
+    t2: f64,
+    area: f64,
+    cd: f64,
+    gas: &OrificeGas,
+) -> f64 {
     cd * area * gas.flow(p1, p2, t1, t2)
 }
 
@@ -215,5 +227,11 @@ pub fn orifice_function(gas: OrificeGas) -> Arc<dyn ExternalFunction> {
 
 /// Checks the γ argument of the isentropic helpers.
 pub fn check_gamma(gamma: f64) -> Result<(), MediaError> {
-    check_range("isentropic relation", "gamma", gamma, 1.0 + 1e-9, 5.0 / 3.0 + 1e-9)
+    check_range(
+        "isentropic relation",
+        "gamma",
+        gamma,
+        1.0 + 1e-9,
+        5.0 / 3.0 + 1e-9,
+    )
 }

@@ -65,7 +65,11 @@ pub fn gnielinski_liquid<S: Scalar>(re: S, pr: S) -> S {
 }
 /// Haaland Darcy friction factor, relative roughness `rr = ε/D`.
 pub fn haaland_f<S: Scalar>(re: S, rr: S) -> S {
-    let a = if rr.re() > 0.0 { (rr / 3.7).powf(1.11) } else { S::cst(0.0) };
+    let a = if rr.re() > 0.0 {
+        (rr / 3.7).powf(1.11)
+    } else {
+        S::cst(0.0)
+    };
     let x = (a + re.recip() * 6.9).ln() * (-1.8 / std::f64::consts::LN_10);
     x.powi(-2)
 }
@@ -91,7 +95,10 @@ pub fn colebrook_f<S: Scalar>(re: S, rr: S) -> S {
     let rr_s = if rr.re() > 0.0 { rr } else { S::cst(0.0) };
     let xs = lift_root(x, order, |xs: S| {
         let arg = rr_s / 3.7 + xs * re.recip() * 2.51;
-        (xs - arg.ln() * c, S::cst(1.0) - re.recip() * (2.51 * c) / arg)
+        (
+            xs - arg.ln() * c,
+            S::cst(1.0) - re.recip() * (2.51 * c) / arg,
+        )
     });
     xs.powi(-2)
 }
@@ -300,7 +307,9 @@ impl Kernel for CorrKernel {
                 range_str(&w, "Re", a[0], 1e-3, 5e6)?;
                 range_str(&w, "Pr", a[1], 0.5, 2000.0)
             }
-            ShahLondonNuH1 | ShahLondonNuT | ShahLondonFRe => range_str(&w, "alpha", a[0], 0.0, 1.0),
+            ShahLondonNuH1 | ShahLondonNuT | ShahLondonFRe => {
+                range_str(&w, "alpha", a[0], 0.0, 1.0)
+            }
         }
     }
 }

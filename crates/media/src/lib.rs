@@ -19,7 +19,15 @@ pub mod error;
 pub mod flow;
 pub mod gas;
 pub mod heat;
+pub mod liquid;
+pub mod registry;
+pub mod report;
 pub mod turbo;
 
 pub use error::MediaError;
 pub use gas::{Gas, GasProp};
+pub use liquid::{Liquid, LiquidProp};
+pub use registry::{
+    medium, medium_names, register_liquid, register_table_file, Medium, MediumKind,
+};
+pub use report::{atmos_report, props_report};

@@ -33,11 +33,21 @@ fn machine<S: Scalar>(gas: &Gas, t_in: S, pr: S, eta: S, far: S, compressor: boo
     let h_in = gas.h_g(t_in, far);
     let t_s = gas.t_isentropic(t_in, pr, far);
     let h_s = gas.h_g(t_s, far);
-    let h_out = if compressor { h_in + (h_s - h_in) / eta } else { h_in - eta * (h_in - h_s) };
+    let h_out = if compressor {
+        h_in + (h_s - h_in) / eta
+    } else {
+        h_in - eta * (h_in - h_s)
+    };
     gas.t_from_h_g(h_out, far)
 }
 
-fn check_args(what: &str, t_in: f64, pr: f64, eta: f64, compressor: bool) -> Result<(), MediaError> {
+fn check_args(
+    what: &str,
+    t_in: f64,
+    pr: f64,
+    eta: f64,
+    compressor: bool,
+) -> Result<(), MediaError> {
     check_range(what, "T_in", t_in, 200.0, 3000.0)?;
     if compressor {
         check_range(what, "PR", pr, 1.0, 100.0)?;
@@ -48,7 +58,13 @@ fn check_args(what: &str, t_in: f64, pr: f64, eta: f64, compressor: bool) -> Res
 }
 
 /// Compressor exit temperature with variable cp (NASA), K. `far` is ignored for air.
-pub fn compressor_t_out(gas: &Gas, t_in: f64, pr: f64, eta: f64, far: f64) -> Result<f64, MediaError> {
+pub fn compressor_t_out(
+    gas: &Gas,
+    t_in: f64,
+    pr: f64,
+    eta: f64,
+    far: f64,
+) -> Result<f64, MediaError> {
     check_args("compressor", t_in, pr, eta, true)?;
     check_range(gas.name(), "far", far, 0.0, gas.far_stoich())?;
     let far = if gas.has_far() { far } else { 0.0 };
@@ -97,7 +113,11 @@ impl Kernel for TurboKernel {
         }
     }
     fn check(&self, a: &[f64]) -> Result<(), String> {
-        let w = if self.compressor { "compressor" } else { "turbine" };
+        let w = if self.compressor {
+            "compressor"
+        } else {
+            "turbine"
+        };
         check_args(w, a[0], a[1], a[2], self.compressor).map_err(|e| e.to_string())?;
         if let Some(g) = &self.gas {
             if g.has_far() {
@@ -110,10 +130,20 @@ impl Kernel for TurboKernel {
 
 /// Compressor (`compressor = true`) or turbine exit temperature as an [`ExternalFunction`] of
 /// `(T_in, PR, eta)` with constant `gamma`; named `"compressor_T_out(gamma=1.4)"` etc.
-pub fn machine_t_out_const_gamma_function(compressor: bool, gamma: f64) -> Arc<dyn ExternalFunction> {
+pub fn machine_t_out_const_gamma_function(
+    compressor: bool,
+    gamma: f64,
+) -> Arc<dyn ExternalFunction> {
     let w = if compressor { "compressor" } else { "turbine" };
-    AdFn::new(format!("{w}_T_out(gamma={gamma})"), TurboKernel { gas: None, gamma, compressor })
-        .shared()
+    AdFn::new(
+        format!("{w}_T_out(gamma={gamma})"),
+        TurboKernel {
+            gas: None,
+            gamma,
+            compressor,
+        },
+    )
+    .shared()
 }
 /// Variable-cp compressor/turbine exit temperature as an [`ExternalFunction`] of
 /// `(T_in, PR, eta[, far])` (far only for combustion gas); named `"compressor_T_out(Air)"` etc.
@@ -121,7 +151,11 @@ pub fn machine_t_out_function(gas: &Gas, compressor: bool) -> Arc<dyn ExternalFu
     let w = if compressor { "compressor" } else { "turbine" };
     AdFn::new(
         format!("{w}_T_out({})", gas.name()),
-        TurboKernel { gas: Some(gas.clone()), gamma: 0.0, compressor },
+        TurboKernel {
+            gas: Some(gas.clone()),
+            gamma: 0.0,
+            compressor,
+        },
     )
     .shared()
 }
