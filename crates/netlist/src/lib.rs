@@ -35,6 +35,6 @@ pub use convert::{
 pub use diag::{
     codes, did_you_mean, did_you_mean_hint, edit_distance, render_all, Code, Diagnostic, Severity,
 };
-pub use load::{load, load_str, load_with, LoadOptions, Netlist};
+pub use load::{load, load_str, load_virtual, load_with, LoadOptions, Netlist};
 pub use schema::*;
 pub use span::{FileId, SourceFile, SourceMap, Span, Spanned};

@@ -73,6 +73,10 @@ pub struct LoadOptions {
     /// Display file names relative to this directory when they lie below it (e.g. the workspace
     /// root), so rendered messages are machine-independent. Otherwise names are shown as given.
     pub display_base: Option<PathBuf>,
+    /// In-memory files `(path, text)`, consulted before the disk (paths compared after lexical
+    /// normalization, e.g. `a/./b.ron` = `a/b.ron`). Lets tests build multi-file models without
+    /// touching the file system; see [`load_virtual`].
+    pub virtual_files: Vec<(PathBuf, String)>,
 }
 
 /// Loads the model file at `path` and its subsystems (rust-analyzer style).
@@ -91,9 +95,9 @@ pub fn load_with(path: impl AsRef<Path>, opts: &LoadOptions) -> (Option<Netlist>
     let path = path.as_ref();
     let mut l = Loader::new(opts);
     let name = l.display(path);
-    match std::fs::read_to_string(path) {
+    match l.read(path) {
         Ok(text) => {
-            if let Ok(c) = path.canonicalize() {
+            if let Some(c) = l.canon(path) {
                 l.by_canon.insert(c, None);
             }
             let root = l.parse_text(&name, path, text, String::new(), None);
@@ -109,6 +113,31 @@ pub fn load_with(path: impl AsRef<Path>, opts: &LoadOptions) -> (Option<Netlist>
             (None, l.diags)
         }
     }
+}
+
+/// Loads `root` from a set of in-memory files `(path, text)` (subsystem `file:` references resolve
+/// among them, relative to the including file, then on disk).
+///
+/// ```
+/// let (n, diags) = t2t_netlist::load_virtual(
+///     "m/main.ron",
+///     &[
+///         ("m/main.ron", r#"Model(components: { "s": (file: "sub.ron") })"#),
+///         ("m/sub.ron", r#"Model()"#),
+///     ],
+/// );
+/// assert!(diags.is_empty());
+/// assert_eq!(n.unwrap().files.len(), 2);
+/// ```
+pub fn load_virtual(root: &str, files: &[(&str, &str)]) -> (Option<Netlist>, Vec<Diagnostic>) {
+    let opts = LoadOptions {
+        display_base: None,
+        virtual_files: files
+            .iter()
+            .map(|(p, t)| (normalize(Path::new(p)), t.to_string()))
+            .collect(),
+    };
+    load_with(root, &opts)
 }
 
 /// Loads a model from text; `name` is used in messages and as the base for subsystem paths.
@@ -140,11 +169,13 @@ fn normalize(p: &Path) -> PathBuf {
     for c in p.components() {
         match c {
             PathComp::CurDir => {}
-            PathComp::ParentDir => {
-                if !out.pop() || out.as_os_str().is_empty() && !p.is_absolute() {
-                    out.push("..");
+            PathComp::ParentDir => match out.components().next_back() {
+                Some(PathComp::Normal(_)) => {
+                    out.pop();
                 }
-            }
+                Some(PathComp::RootDir) | Some(PathComp::Prefix(_)) => {}
+                _ => out.push(".."),
+            },
             other => out.push(other.as_os_str()),
         }
     }
@@ -163,7 +194,34 @@ impl<'o> Loader<'o> {
         }
     }
 
+    fn virtual_file(&self, path: &Path) -> Option<&str> {
+        let n = normalize(path);
+        self.opts
+            .virtual_files
+            .iter()
+            .find(|(p, _)| normalize(p) == n)
+            .map(|(_, t)| t.as_str())
+    }
+
+    /// Identity of a file: normalized path for in-memory files, else the canonical path.
+    fn canon(&self, path: &Path) -> Option<PathBuf> {
+        if self.virtual_file(path).is_some() {
+            return Some(normalize(path));
+        }
+        path.canonicalize().ok()
+    }
+
+    fn read(&self, path: &Path) -> std::io::Result<String> {
+        match self.virtual_file(path) {
+            Some(t) => Ok(t.to_string()),
+            None => std::fs::read_to_string(path),
+        }
+    }
+
     fn display(&self, path: &Path) -> String {
+        if self.virtual_file(path).is_some() {
+            return normalize(path).to_string_lossy().replace('\\', "/");
+        }
         if let Some(base) = &self.opts.display_base {
             let base = base.canonicalize().unwrap_or_else(|_| base.clone());
             let abs = path
@@ -200,7 +258,7 @@ impl<'o> Loader<'o> {
     ) -> Option<FileIdx> {
         let id = self.sources.add(name, path, text);
         let text = self.sources.text(id).to_string();
-        let canon = path.canonicalize().unwrap_or_else(|_| normalize(path));
+        let canon = self.canon(path).unwrap_or_else(|| normalize(path));
         let Some(tree) = syntax_check(&text, id, &mut self.diags) else {
             self.by_canon.insert(canon, None);
             if included_by.is_none() && self.files.is_empty() {
@@ -260,7 +318,7 @@ impl<'o> Loader<'o> {
     }
 
     fn load_one(&mut self, target: &Path, rel: &str, span: Span, inst: String) -> Option<FileIdx> {
-        let canon = target.canonicalize().ok();
+        let canon = self.canon(target);
         if let Some(c) = &canon {
             if let Some(pos) = self.stack.iter().position(|(p, _, _)| p == c) {
                 let mut chain: Vec<String> = self.stack[pos..]
@@ -291,14 +349,14 @@ impl<'o> Loader<'o> {
             }
         }
         let name = self.display(target);
-        let text = match (&canon, std::fs::read_to_string(target)) {
+        let text = match (&canon, self.read(target)) {
             (Some(_), Ok(t)) => t,
             (_, res) => {
                 let reason = match res {
                     Err(e) if e.kind() != std::io::ErrorKind::NotFound => e.to_string(),
                     _ => "file not found".to_string(),
                 };
-                let hint = missing_file_hint(target);
+                let hint = missing_file_hint(target, &self.opts.virtual_files);
                 let d = Diagnostic::error(
                     codes::MISSING_FILE,
                     format!("cannot load subsystem file `{rel}` (resolved to `{name}`): {reason}"),
@@ -434,7 +492,7 @@ impl<'o> Loader<'o> {
     }
 }
 
-fn missing_file_hint(target: &Path) -> Option<String> {
+fn missing_file_hint(target: &Path, virt: &[(PathBuf, String)]) -> Option<String> {
     let dir = target.parent()?;
     let want = target.file_name()?.to_string_lossy().to_string();
     let mut names: Vec<String> = std::fs::read_dir(if dir.as_os_str().is_empty() {
@@ -442,12 +500,24 @@ fn missing_file_hint(target: &Path) -> Option<String> {
     } else {
         dir
     })
-    .ok()?
-    .filter_map(|e| e.ok())
-    .map(|e| e.file_name().to_string_lossy().to_string())
-    .filter(|n| n.ends_with(".ron"))
-    .collect();
+    .map(|rd| {
+        rd.filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().to_string())
+            .collect()
+    })
+    .unwrap_or_default();
+    let ndir = normalize(dir);
+    for (p, _) in virt {
+        let p = normalize(p);
+        if p.parent().map(normalize) == Some(ndir.clone()) {
+            if let Some(n) = p.file_name() {
+                names.push(n.to_string_lossy().to_string());
+            }
+        }
+    }
+    names.retain(|n| n.ends_with(".ron"));
     names.sort();
+    names.dedup();
     if names.is_empty() {
         return Some("there are no .ron files in that directory".into());
     }

@@ -255,3 +255,83 @@ fn number_forms_accepted_by_both_parsers() {
     assert_eq!(n.root_file().parameters[0].value.as_number(), Some(31.0));
     assert_eq!(n.root_file().parameters[1].value.as_number(), Some(1000.5));
 }
+
+#[test]
+fn virtual_files_subsystems_and_cycles() {
+    let (n, d) = load_virtual(
+        "m/main.ron",
+        &[
+            (
+                "m/main.ron",
+                r#"Model(components: { "a": (file: "sub/../part.ron", params: { "k": 1.0 }), "b": (file: "./part.ron") }, connections: [["a.p", "b.p"]])"#,
+            ),
+            (
+                "m/part.ron",
+                r#"Model(parameters: { "k": 2.0 }, components: { "R": (type: "R") }, ports: { "p": "R.p" })"#,
+            ),
+        ],
+    );
+    let n = n.unwrap();
+    assert!(d.is_empty(), "{}", render_all(&d, &n.sources));
+    assert_eq!(n.files.len(), 2);
+    assert_eq!(n.file_name(FileIdx(1)), "m/part.ron");
+
+    let (n, d) = load_virtual(
+        "x.ron",
+        &[
+            ("x.ron", r#"Model(components: { "y": (file: "y.ron") })"#),
+            ("y.ron", r#"Model(components: { "z": (file: "z.ron") })"#),
+            ("z.ron", r#"Model(components: { "x": (file: "x.ron") })"#),
+        ],
+    );
+    let n = n.unwrap();
+    assert_eq!(codes_of(&d), ["E0202"]);
+    assert_eq!(d[0].labels.len(), 2);
+    assert!(
+        d[0].message
+            .contains("`x.ron` -> `y.ron` -> `z.ron` -> `x.ron`"),
+        "{}",
+        d[0].message
+    );
+    assert_eq!(d[0].netlist_path.as_deref(), Some("y.z.x"));
+    let _ = render_all(&d, &n.sources);
+
+    let (n, d) = load_virtual(
+        "x.ron",
+        &[
+            ("x.ron", r#"Model(components: { "y": (file: "yy.ron") })"#),
+            ("y.ron", "Model()"),
+        ],
+    );
+    assert_eq!(codes_of(&d), ["E0201"]);
+    assert!(
+        d[0].hint
+            .as_ref()
+            .unwrap()
+            .contains("did you mean `y.ron`?"),
+        "{}",
+        render_all(&d, &n.unwrap().sources)
+    );
+}
+
+#[test]
+fn subsystem_syntax_error_reported_once() {
+    let (n, d) = load_virtual(
+        "x.ron",
+        &[
+            (
+                "x.ron",
+                r#"Model(components: { "a": (file: "s.ron"), "b": (file: "s.ron") })"#,
+            ),
+            ("s.ron", "Model(("),
+        ],
+    );
+    let n = n.unwrap();
+    assert_eq!(codes_of(&d), ["E0001"]);
+    assert_eq!(n.sources.name(d[0].primary.file), "s.ron");
+    assert!(n
+        .root_file()
+        .components
+        .iter()
+        .all(|c| matches!(c.kind, Some(ComponentKind::File { file: None, .. }))));
+}

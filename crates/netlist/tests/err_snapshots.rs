@@ -25,6 +25,7 @@ fn err_files() -> Vec<PathBuf> {
 fn render(path: &Path) -> (String, usize) {
     let opts = LoadOptions {
         display_base: Some(root()),
+        ..Default::default()
     };
     let (net, diags) = load_with(path, &opts);
     let sources = net.map(|n| n.sources).unwrap_or_default();

@@ -120,7 +120,7 @@ fn random_mutations_never_panic() {
     let mut count = 0;
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
-        for _ in 0..40 {
+        for _ in 0..100 {
             let m = mutate(&mut rng, &text);
             let name = f.to_string_lossy().to_string();
             let (net, diags) = load_str(&name, &m);

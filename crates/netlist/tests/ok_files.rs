@@ -10,6 +10,7 @@ fn root() -> PathBuf {
 fn load_ok(name: &str) -> Netlist {
     let opts = LoadOptions {
         display_base: Some(root()),
+        ..Default::default()
     };
     let (n, diags) = load_with(root().join("models/tests/ok").join(name), &opts);
     let n = n.expect("root parsed");
