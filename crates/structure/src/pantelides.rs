@@ -248,6 +248,8 @@ where
     let mut row_gen = 0u32;
     let mut structural: Vec<VarId> = Vec::new();
     let mut entries: Vec<(VarId, bool)> = Vec::new();
+    let mut solv_vars: Vec<VarId> = Vec::new();
+    let mut solv_mark: Vec<bool> = vec![false; n_vars0];
 
     for k0 in 0..n_eqs0 {
         let mut k = EqId::from_idx(k0);
@@ -343,6 +345,7 @@ where
                 anti_der.push(Some(v));
                 var_col.push(0);
                 row_stamp.push(0);
+                solv_mark.push(false);
             }
             inc.grow_vars(der_of.len());
             for &e in &col_eqs {
@@ -365,6 +368,7 @@ where
                         anti_der.push(Some(v));
                         var_col.push(0);
                         row_stamp.push(0);
+                        solv_mark.push(false);
                     }
                 }
                 inc.grow_vars(der_of.len());
@@ -405,6 +409,12 @@ where
                     der_of: &der_of,
                 };
                 let actual = diff(&req);
+                // Solvable entries of e, for O(1) flag propagation.
+                solv_vars.clear();
+                solv_vars.extend(inc.entries(e).filter(|x| x.1).map(|x| x.0));
+                for &sv in &solv_vars {
+                    solv_mark[sv.idx()] = true;
+                }
                 // Validate against structural (stamped with row_gen) and dedupe.
                 let check_gen = row_gen;
                 row_gen = row_gen.wrapping_add(1);
@@ -425,8 +435,11 @@ where
                         });
                     }
                     row_stamp[v.idx()] = row_gen;
-                    let solv = anti_der[v.idx()].is_some_and(|a| inc.is_solvable(e, a));
+                    let solv = anti_der[v.idx()].is_some_and(|a| solv_mark[a.idx()]);
                     entries.push((v, solv));
+                }
+                for &sv in &solv_vars {
+                    solv_mark[sv.idx()] = false;
                 }
                 let got = inc.push_row_raw(&entries);
                 debug_assert_eq!(got, new_eq);
