@@ -160,6 +160,8 @@ pub(crate) struct Ctx<'a> {
     pub file: FileId,
     pub prefix: String,
     pub diags: Vec<Diagnostic>,
+    /// Connection sets with malformed entries (no further "too short" error for them).
+    pub bad_conns: Vec<usize>,
 }
 
 fn join(a: &str, b: &str) -> String {
@@ -535,10 +537,15 @@ impl<'a> Ctx<'a> {
                     {
                         let p = format!("connections[{i}]");
                         let mut paths = Vec::new();
+                        let before = self.diags.len();
                         for pv in self.list(cv, "a connection set", &p) {
                             if let Some(s) = self.string(pv, "a port path", &p) {
                                 paths.push(self.port_path(s, &p));
                             }
+                        }
+                        if self.diags.len() > before {
+                            // already reported; don't also complain that the set is too short
+                            self.bad_conns.push(i);
                         }
                         m.connections.push(Connection {
                             span: cv.span,
@@ -1074,7 +1081,7 @@ impl<'a> Ctx<'a> {
                     .hint = Some(format!("write `{}.<port>`", pp.text));
                 }
             }
-            if distinct.len() < 2 {
+            if distinct.len() < 2 && !self.bad_conns.contains(&i) {
                 self.emit(
                     codes::SHORT_CONNECTION,
                     format!(

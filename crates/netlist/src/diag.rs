@@ -422,6 +422,29 @@ fn snippet(
     }
 }
 
+impl std::fmt::Display for Severity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One-line form without source text: ``error[E0101]: unknown field `x` in component `R1` (at R1)``.
+/// Use [`Diagnostic::render`] for the full form.
+impl std::fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}[{}]: {}", self.severity, self.code.id, self.message)?;
+        if let Some(p) = &self.netlist_path {
+            write!(f, " (at {p})")?;
+        }
+        Ok(())
+    }
+}
+
+/// True if any diagnostic is an error.
+pub fn has_errors(diags: &[Diagnostic]) -> bool {
+    diags.iter().any(Diagnostic::is_error)
+}
+
 /// Renders many diagnostics, separated by blank lines.
 pub fn render_all(diags: &[Diagnostic], sources: &SourceMap) -> String {
     diags

@@ -33,7 +33,8 @@ pub use convert::{
     PARAM_FIELDS, PORT_FIELDS, TYPE_FIELDS, VAR_FIELDS,
 };
 pub use diag::{
-    codes, did_you_mean, did_you_mean_hint, edit_distance, render_all, Code, Diagnostic, Severity,
+    codes, did_you_mean, did_you_mean_hint, edit_distance, has_errors, render_all, Code,
+    Diagnostic, Severity,
 };
 pub use load::{load, load_str, load_virtual, load_with, LoadOptions, Netlist};
 pub use schema::*;

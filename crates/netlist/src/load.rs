@@ -275,6 +275,7 @@ impl<'o> Loader<'o> {
             file: id,
             prefix,
             diags: Vec::new(),
+            bad_conns: Vec::new(),
         };
         let model = ctx.model(&tree);
         self.diags.append(&mut ctx.diags);

@@ -335,3 +335,22 @@ fn subsystem_syntax_error_reported_once() {
         .iter()
         .all(|c| matches!(c.kind, Some(ComponentKind::File { file: None, .. }))));
 }
+
+#[test]
+fn no_cascading_errors_for_bad_connection_entries() {
+    let (_, d) = errs(
+        r#"Model(components: { "R": (type: "R"), "G": (type: "G") }, connections: [ "R.p", ["R.n", 3] ])"#,
+    );
+    assert_eq!(codes_of(&d), ["E0104", "E0104"]);
+}
+
+#[test]
+fn escapes_accepted_by_both_parsers() {
+    let n = ok(r#"Model(doc: "\x41\u{e9}\0\'\"\\\n\t\r")"#);
+    assert_eq!(
+        n.root_file().doc.as_ref().unwrap().value,
+        "A\u{e9}\0'\"\\\n\t\r"
+    );
+    let n = ok("Model(doc: r##\"a \"# b\"##)");
+    assert_eq!(n.root_file().doc.as_ref().unwrap().value, "a \"# b");
+}
