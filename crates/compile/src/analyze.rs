@@ -1,0 +1,447 @@
+//! Structural analysis of the alias-free equations: balance and singularity diagnostics,
+//! Pantelides index reduction with symbolic differentiation, dummy-derivative state selection,
+//! and the block lower triangular order of the resulting index-1 system.
+//!
+//! Every diagnostic is stated for the structure *after* index reduction, so a high-index model is
+//! never reported as singular: singularity is judged on the system in which a variable and all its
+//! derivatives count as one unknown (Pantelides' precondition).
+
+use rustc_hash::FxHashMap;
+use t2t_domain::{EqOrigin, StateSelect};
+use t2t_expr::{ExprId, SymId};
+use t2t_structure as st;
+
+use crate::error::{Anchor, CompileError, EqRef};
+use crate::flat::{FlatModel, Role};
+
+/// An equation of the DAE with its origin.
+#[derive(Clone, Debug)]
+pub struct DaeEquation {
+    /// `residual = 0`.
+    pub residual: ExprId,
+    /// Where it came from.
+    pub origin: EqOrigin,
+    /// How often it was differentiated by index reduction (0 = as written).
+    pub differentiated: u32,
+}
+
+/// Where a symbol is read from in the DAE.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    /// `y[i]`.
+    Y(u32),
+    /// `y'[i]`.
+    Yp(u32),
+}
+
+/// The index-1 DAE after structural analysis.
+#[derive(Clone, Debug, Default)]
+pub struct Dae {
+    /// Rows.
+    pub equations: Vec<DaeEquation>,
+    /// The symbol of each column of `y`.
+    pub columns: Vec<SymId>,
+    /// Whether each column is differential (its derivative enters the equations).
+    pub differential: Vec<bool>,
+    /// How every symbol that occurs is read.
+    pub access: FxHashMap<SymId, Access>,
+    /// Sizes of the blocks of the block lower triangular order of the index-1 system.
+    pub block_sizes: Vec<usize>,
+    /// Per block: (equation rows, column indices) in evaluation order.
+    pub blocks: Vec<(Vec<u32>, Vec<u32>)>,
+    /// Equations differentiated by index reduction: (text, times).
+    pub differentiated: Vec<(String, u32)>,
+    /// Derivatives made algebraic (dummy derivatives).
+    pub dummies: Vec<String>,
+}
+
+fn eq_ref(origin: &EqOrigin) -> EqRef {
+    let anchor = match origin.tag {
+        Some(t) => Anchor::Equation(origin.component.clone(), t),
+        None if !origin.component.is_empty() => Anchor::Component(origin.component.clone()),
+        None => Anchor::None,
+    };
+    EqRef {
+        component: origin.component.clone(),
+        text: origin.text.clone(),
+        anchor,
+    }
+}
+
+fn priority(s: StateSelect) -> st::StatePriority {
+    match s {
+        StateSelect::Never => st::StatePriority::Never,
+        StateSelect::Avoid => st::StatePriority::Avoid,
+        StateSelect::Default => st::StatePriority::Default,
+        StateSelect::Prefer => st::StatePriority::Prefer,
+        StateSelect::Always => st::StatePriority::Always,
+    }
+}
+
+fn serr(e: st::StructureError) -> CompileError {
+    CompileError::Internal(format!("structural analysis: {e}"))
+}
+
+/// Analyzes `equations` over the unknown symbols `unknowns` of `m` and returns the index-1 DAE.
+///
+/// # Errors
+/// Over- or under-determined systems (naming the smallest offending subset), failed index
+/// reduction or state selection.
+pub fn analyze(
+    m: &mut FlatModel,
+    equations: Vec<(ExprId, EqOrigin)>,
+    unknowns: &[SymId],
+) -> Result<Dae, CompileError> {
+    // Variables of the structural problem: the unknowns and the derivative symbols that occur.
+    let mut var_sym: Vec<SymId> = Vec::new();
+    let mut var_of: FxHashMap<SymId, st::VarId> = FxHashMap::default();
+    for &s in unknowns {
+        var_of.insert(s, st::VarId(var_sym.len() as u32));
+        var_sym.push(s);
+    }
+    let mut lists: Vec<Vec<st::VarId>> = Vec::with_capacity(equations.len());
+    let mut buf = Vec::new();
+    for (r, _) in &equations {
+        buf.clear();
+        m.arena.symbols(*r, &mut buf);
+        let mut l = Vec::with_capacity(buf.len());
+        for &s in &buf {
+            if matches!(m.sym(s).role, Role::Parameter { .. }) {
+                continue;
+            }
+            let v = match var_of.get(&s) {
+                Some(&v) => v,
+                None => {
+                    let v = st::VarId(var_sym.len() as u32);
+                    var_of.insert(s, v);
+                    var_sym.push(s);
+                    v
+                }
+            };
+            l.push(v);
+        }
+        lists.push(l);
+    }
+    let der_of: Vec<Option<st::VarId>> = var_sym
+        .iter()
+        .map(|&s| m.sym(s).der.and_then(|d| var_of.get(&d).copied()))
+        .collect();
+    let inc = st::Incidence::from_lists(var_sym.len(), &lists).map_err(serr)?;
+
+    // Balance: equations against unknowns with derivatives identified with their base variable.
+    let n_eq = equations.len();
+    let n_base = der_of.len() - der_of.iter().filter(|d| d.is_some()).count();
+    let _ = n_base;
+    let mut base_of: Vec<u32> = (0..var_sym.len() as u32).collect();
+    for v in 0..var_sym.len() {
+        if let Role::Derivative { of } = m.sym(var_sym[v]).role {
+            if let Some(&b) = var_of.get(&of) {
+                base_of[v] = base_of[b.idx()];
+            }
+        }
+    }
+    // Bases are found through chains in id order; resolve fully.
+    for v in 0..base_of.len() {
+        let mut b = base_of[v];
+        while base_of[b as usize] != b {
+            b = base_of[b as usize];
+        }
+        base_of[v] = b;
+    }
+    let mut base_index: FxHashMap<u32, u32> = FxHashMap::default();
+    for &b in &base_of {
+        let k = base_index.len() as u32;
+        base_index.entry(b).or_insert(k);
+    }
+    let merged_lists: Vec<Vec<st::VarId>> = lists
+        .iter()
+        .map(|l| {
+            let mut v: Vec<st::VarId> = l
+                .iter()
+                .map(|x| st::VarId(base_index[&base_of[x.idx()]]))
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        })
+        .collect();
+    let merged = st::Incidence::from_lists(base_index.len(), &merged_lists).map_err(serr)?;
+    let mm = st::maximum_matching(&merged, &st::MatchOptions::default()).map_err(serr)?;
+    if !mm.is_perfect() || n_eq != base_index.len() {
+        let mut rep_var: Vec<SymId> = vec![SymId(0); base_index.len()];
+        for (v, &b) in base_of.iter().enumerate() {
+            let k = base_index[&b] as usize;
+            if var_sym[b as usize] == var_sym[v] {
+                rep_var[k] = var_sym[v];
+            }
+        }
+        let off = st::smallest_offending_subset(&merged, &mm, None).map_err(serr)?;
+        let totals = (n_eq, base_index.len());
+        return Err(match off {
+            Some(o) => {
+                let equations = o
+                    .eqs
+                    .iter()
+                    .map(|e| eq_ref(&equations[e.idx()].1))
+                    .collect();
+                let variables = o.vars.iter().map(|v| m.name_of(rep_var[v.idx()])).collect();
+                match o.kind {
+                    st::OffendingKind::OverDetermined => CompileError::OverDetermined {
+                        equations,
+                        variables,
+                        totals,
+                    },
+                    st::OffendingKind::UnderDetermined => CompileError::UnderDetermined {
+                        equations,
+                        variables,
+                        totals,
+                    },
+                }
+            }
+            None => CompileError::Internal("unbalanced system without an offending subset".into()),
+        });
+    }
+
+    // Pantelides with real symbolic differentiation.
+    let mut residuals: Vec<ExprId> = equations.iter().map(|e| e.0).collect();
+    let mut diff_error: Option<CompileError> = None;
+    let pant = st::pantelides_with(&inc, &der_of, &st::PantelidesOptions::default(), |req| {
+        // New variables: derivatives of existing ones.
+        while var_sym.len() < req.der_of.len() {
+            let v = var_sym.len();
+            let base = (0..v).find(|&u| req.der_of[u] == Some(st::VarId(v as u32)));
+            let s = match base {
+                Some(u) => m.der_sym(var_sym[u]),
+                None => m.add_sym(
+                    format!("aux{v}"),
+                    Role::Variable,
+                    t2t_domain::VarAttrs::new(""),
+                ),
+            };
+            var_of.insert(s, st::VarId(v as u32));
+            var_sym.push(s);
+        }
+        let r = residuals[req.eq.idx()];
+        let zero = m.arena.zero();
+        let mut der_map: FxHashMap<SymId, ExprId> = FxHashMap::default();
+        let mut syms = Vec::new();
+        m.arena.symbols(r, &mut syms);
+        for s in syms {
+            let d = match m.sym(s).role {
+                Role::Parameter { .. } => zero,
+                _ => {
+                    let ds = m.der_sym(s);
+                    if !var_of.contains_key(&ds) {
+                        let v = st::VarId(var_sym.len() as u32);
+                        var_of.insert(ds, v);
+                        var_sym.push(ds);
+                    }
+                    m.arena.sym(ds)
+                }
+            };
+            der_map.insert(s, d);
+        }
+        let dr = match m
+            .arena
+            .time_derivative(r, &mut |s| der_map.get(&s).copied().unwrap_or(zero))
+        {
+            Ok(d) => d,
+            Err(e) => {
+                diff_error.get_or_insert(CompileError::IndexReduction {
+                    message: e.to_string(),
+                    variables: vec![],
+                    equations: vec![eq_ref(&equations[req.original.idx()].1)],
+                });
+                zero
+            }
+        };
+        if residuals.len() <= req.new_eq.idx() {
+            residuals.resize(req.new_eq.idx() + 1, zero);
+        }
+        residuals[req.new_eq.idx()] = dr;
+        let mut out = Vec::new();
+        let mut syms = Vec::new();
+        m.arena.symbols(dr, &mut syms);
+        for s in syms {
+            if let Some(&v) = var_of.get(&s) {
+                if req.structural.contains(&v) {
+                    out.push(v);
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    });
+    if let Some(e) = diff_error {
+        return Err(e);
+    }
+    let pant = pant.map_err(|e| CompileError::IndexReduction {
+        message: e.to_string(),
+        variables: vec![],
+        equations: vec![],
+    })?;
+    let n_vars = pant.der_of.len();
+    // A model that needed no differentiation keeps its states as written.
+    let reduced = pant.diff_count.iter().any(|&c| c > 0);
+    let (is_dummy, _states) = if reduced {
+        let prio: Vec<st::StatePriority> = (0..n_vars)
+            .map(|v| priority(m.sym(var_sym[v]).attrs.state_select))
+            .collect();
+        let dd = st::dummy_derivatives(&pant, &prio).map_err(|e| CompileError::IndexReduction {
+            message: format!("{e}; dynamic state selection would be needed"),
+            variables: (0..n_vars)
+                .filter(|&v| pant.der_of[v].is_some())
+                .map(|v| m.name_of(var_sym[v]))
+                .collect(),
+            equations: vec![],
+        })?;
+        (dd.is_dummy, dd.states)
+    } else {
+        (vec![false; n_vars], Vec::new())
+    };
+
+    // Final rows: every equation and all its derivatives.
+    let mut rows: Vec<DaeEquation> = Vec::with_capacity(pant.incidence.n_eqs());
+    let mut differentiated = Vec::new();
+    for e in 0..pant.incidence.n_eqs() {
+        let orig = pant.original_eq(st::EqId(e as u32));
+        let order = pant.eq_order(st::EqId(e as u32));
+        let origin = equations[orig.idx()].1.clone();
+        if order > 0 && pant.eq_der[e].is_none() {
+            differentiated.push((origin.text.clone(), order));
+        }
+        rows.push(DaeEquation {
+            residual: residuals[e],
+            origin,
+            differentiated: order,
+        });
+    }
+
+    // Columns and access. A symbol whose (non-dummy) derivative occurs is a state; its derivative
+    // is read as y'[state]. A state's derivative that is itself a state gets its own column and a
+    // link row y'[s] = y[der s].
+    let occurs = vec![true; n_vars];
+    let nondummy_der = |v: usize| pant.der_of[v].filter(|d| !is_dummy[d.idx()] && occurs[d.idx()]);
+    let is_state: Vec<bool> = (0..n_vars)
+        .map(|v| !is_dummy[v] && nondummy_der(v).is_some())
+        .collect();
+    let mut access: FxHashMap<SymId, Access> = FxHashMap::default();
+    let mut columns = Vec::new();
+    let mut differential = Vec::new();
+    let mut col_of_var: Vec<Option<u32>> = vec![None; n_vars];
+    for v in 0..n_vars {
+        let is_state_derivative =
+            pant.anti_der[v].is_some_and(|u| is_state[u.idx()]) && !is_dummy[v];
+        if is_state_derivative && !is_state[v] {
+            continue; // read as y' of its base
+        }
+        let c = columns.len() as u32;
+        columns.push(var_sym[v]);
+        differential.push(is_state[v]);
+        col_of_var[v] = Some(c);
+        access.insert(var_sym[v], Access::Y(c));
+    }
+    for v in 0..n_vars {
+        if let Some(u) = pant.anti_der[v] {
+            let u = u.idx();
+            if is_state[u] && !is_dummy[v] {
+                let cu = col_of_var[u].expect("state has a column");
+                if is_state[v] {
+                    // link row: y'[u] - y[v] = 0
+                    let dsym = m.arena.sym(var_sym[v]);
+                    let link_d = m.add_sym(
+                        format!("der({})", m.name_of(var_sym[u])),
+                        Role::Variable,
+                        t2t_domain::VarAttrs::new(""),
+                    );
+                    access.insert(link_d, Access::Yp(cu));
+                    let ld = m.arena.sym(link_d);
+                    let r = m.arena.sub(ld, dsym);
+                    rows.push(DaeEquation {
+                        residual: r,
+                        origin: EqOrigin {
+                            component: String::new(),
+                            text: format!(
+                                "der({}) = {}",
+                                m.name_of(var_sym[u]),
+                                m.name_of(var_sym[v])
+                            ),
+                            tag: None,
+                        },
+                        differentiated: 0,
+                    });
+                } else {
+                    access.insert(var_sym[v], Access::Yp(cu));
+                }
+            }
+        }
+    }
+    let dummies: Vec<String> = (0..n_vars)
+        .filter(|&v| is_dummy[v])
+        .map(|v| m.name_of(var_sym[v]))
+        .collect();
+
+    // Index-1 check and BLT: unknowns are algebraic columns and derivatives of states.
+    let n = columns.len();
+    if rows.len() != n {
+        return Err(CompileError::Internal(format!(
+            "{} equations for {} columns after index reduction",
+            rows.len(),
+            n
+        )));
+    }
+    let mut l1: Vec<Vec<st::VarId>> = Vec::with_capacity(rows.len());
+    for row in &rows {
+        buf.clear();
+        m.arena.symbols(row.residual, &mut buf);
+        let mut l = Vec::new();
+        for &s in &buf {
+            match access.get(&s) {
+                Some(Access::Y(c)) if !differential[*c as usize] => l.push(st::VarId(*c)),
+                Some(Access::Yp(c)) => l.push(st::VarId(*c)),
+                _ => {}
+            }
+        }
+        l.sort_unstable();
+        l.dedup();
+        l1.push(l);
+    }
+    let inc1 = st::Incidence::from_lists(n, &l1).map_err(serr)?;
+    let m1 = st::maximum_matching(&inc1, &st::MatchOptions::default()).map_err(serr)?;
+    if !m1.is_perfect() {
+        let off = st::smallest_offending_subset(&inc1, &m1, None).map_err(serr)?;
+        let (equations, variables) = off.map_or((vec![], vec![]), |o| {
+            (
+                o.eqs
+                    .iter()
+                    .map(|e| eq_ref(&rows[e.idx()].origin))
+                    .collect(),
+                o.vars.iter().map(|v| m.name_of(columns[v.idx()])).collect(),
+            )
+        });
+        return Err(CompileError::IndexReduction {
+            message: "the system is still singular after index reduction (a dynamic state selection or a numerically singular constraint?)".into(),
+            variables,
+            equations,
+        });
+    }
+    let blt = st::blt(&inc1, &m1).map_err(serr)?;
+    let mut blocks = Vec::with_capacity(blt.n_blocks());
+    for b in blt.blocks() {
+        blocks.push((
+            b.eqs.iter().map(|e| e.0).collect(),
+            b.vars.iter().map(|v| v.0).collect(),
+        ));
+    }
+    Ok(Dae {
+        equations: rows,
+        columns,
+        differential,
+        access,
+        block_sizes: blt.block_sizes(),
+        blocks,
+        differentiated,
+        dummies,
+    })
+}

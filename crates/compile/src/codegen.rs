@@ -1,0 +1,430 @@
+//! Code generation: the residual program, the exact sparse Jacobian program, event indicators
+//! and the output (reconstruction) program of a compiled model.
+//!
+//! Programs read three input banks: `y` (bank 0), `y'` (bank 1) and parameters (bank 2).
+//! The Jacobian program writes `dF/dy` entries and `dF/dy'` entries separately; the iteration
+//! matrix `dF/dy + cj dF/dy'` is assembled from them into the CSC pattern by
+//! [`CompiledModel::assemble_jacobian`], so the symbolic work is done once, at compile time.
+
+use t2t_domain::EqOrigin;
+use t2t_expr::{EvalContext, ExprId, Program, RelationTable, Slot, SymId, Workspace};
+
+use crate::analyze::{Access, Dae};
+use crate::error::CompileError;
+use crate::flat::{FlatModel, Role};
+
+/// Input bank of `y`.
+pub const BANK_Y: u8 = 0;
+/// Input bank of `y'`.
+pub const BANK_YP: u8 = 1;
+/// Input bank of parameters.
+pub const BANK_P: u8 = 2;
+
+/// Sizes and timings of a compilation.
+#[derive(Clone, Debug, Default)]
+pub struct CompileStats {
+    /// Component instances.
+    pub components: usize,
+    /// Equations before alias elimination (including connection equations).
+    pub flat_equations: usize,
+    /// Variables before alias elimination.
+    pub flat_variables: usize,
+    /// Aliases removed (`a = ±b`).
+    pub aliases: usize,
+    /// Variables bound to constants.
+    pub constants: usize,
+    /// Equations of the DAE.
+    pub equations: usize,
+    /// Unknowns of the DAE.
+    pub unknowns: usize,
+    /// States.
+    pub states: usize,
+    /// Nonzeros of the iteration matrix.
+    pub jacobian_nnz: usize,
+    /// Event indicators.
+    pub events: usize,
+    /// Blocks of the BLT order, and the largest block.
+    pub blocks: usize,
+    /// Size of the largest block.
+    pub largest_block: usize,
+    /// Wall time per stage in seconds, in pipeline order.
+    pub timings: Vec<(&'static str, f64)>,
+}
+
+/// A compiled model: everything a solver front end needs.
+#[derive(Clone, Debug)]
+pub struct CompiledModel {
+    /// The flat model (names, attributes, expressions).
+    pub flat: FlatModel,
+    /// The DAE structure.
+    pub dae: Dae,
+    /// Column names.
+    pub names: Vec<String>,
+    /// Whether each column is differential.
+    pub differential: Vec<bool>,
+    /// Start values of `y`.
+    pub y0: Vec<f64>,
+    /// Whether the start value of each column is fixed (an initial condition).
+    pub fixed: Vec<bool>,
+    /// Nominal magnitude of each column.
+    pub nominal: Vec<f64>,
+    /// Parameter symbols, in bank order.
+    pub param_syms: Vec<SymId>,
+    /// Parameter values, in bank order.
+    pub params: Vec<f64>,
+    /// Residual program: one output per row.
+    pub residual: Program,
+    /// Jacobian program: the `dF/dy` entries then the `dF/dy'` entries.
+    pub jacobian: Program,
+    /// CSC column pointers of the iteration matrix.
+    pub col_ptr: Vec<usize>,
+    /// CSC row indices.
+    pub row_idx: Vec<usize>,
+    /// Position in the CSC value array of each `dF/dy` output.
+    pub jac_y_pos: Vec<u32>,
+    /// Position in the CSC value array of each `dF/dy'` output.
+    pub jac_yp_pos: Vec<u32>,
+    /// Event relations.
+    pub relations: RelationTable,
+    /// Event indicator program (`a - b` per relation).
+    pub indicators: Program,
+    /// Output program: one output per name in `output_names`.
+    pub outputs: Program,
+    /// Output variable names (every variable of the model, including eliminated ones).
+    pub output_names: Vec<String>,
+    /// Output units.
+    pub output_units: Vec<String>,
+    /// Origin of each row.
+    pub row_origin: Vec<EqOrigin>,
+    /// Statistics.
+    pub stats: CompileStats,
+}
+
+/// Generates the programs for `dae`.
+///
+/// # Errors
+/// When a symbol cannot be bound (an internal error) or differentiation fails.
+pub fn generate(
+    mut flat: FlatModel,
+    dae: Dae,
+    replacement: &[Option<ExprId>],
+    mut stats: CompileStats,
+) -> Result<CompiledModel, CompileError> {
+    let n = dae.columns.len();
+    let mut param_syms = Vec::new();
+    let mut params = Vec::new();
+    let mut param_slot = vec![u32::MAX; flat.syms.len()];
+    for (i, s) in flat.syms.iter().enumerate() {
+        if let Role::Parameter { value } = s.role {
+            param_slot[i] = param_syms.len() as u32;
+            param_syms.push(SymId(i as u32));
+            params.push(value);
+        }
+    }
+    let slot_of = |s: SymId| -> Option<Slot> {
+        if let Some(a) = dae.access.get(&s) {
+            return Some(match *a {
+                Access::Y(c) => Slot {
+                    bank: BANK_Y,
+                    index: c,
+                },
+                Access::Yp(c) => Slot {
+                    bank: BANK_YP,
+                    index: c,
+                },
+            });
+        }
+        let p = *param_slot.get(s.0 as usize)?;
+        (p != u32::MAX).then_some(Slot {
+            bank: BANK_P,
+            index: p,
+        })
+    };
+    let residuals: Vec<ExprId> = dae.equations.iter().map(|e| e.residual).collect();
+    let relations = RelationTable::collect(&flat.arena, &residuals);
+    let unbound = |s: SymId, flat: &FlatModel| {
+        CompileError::Internal(format!(
+            "symbol `{}` has no slot in the generated code",
+            flat.name_of(s)
+        ))
+    };
+    let residual = Program::compile(&flat.arena, &residuals, &mut |s| slot_of(s), &relations)
+        .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
+
+    // Jacobian entries.
+    let mut y_entries: Vec<(usize, usize, ExprId)> = Vec::new();
+    let mut yp_entries: Vec<(usize, usize, ExprId)> = Vec::new();
+    let mut syms = Vec::new();
+    for (i, &r) in residuals.iter().enumerate() {
+        syms.clear();
+        flat.arena.symbols(r, &mut syms);
+        for &s in &syms {
+            let Some(&a) = dae.access.get(&s) else {
+                continue;
+            };
+            let d = flat
+                .arena
+                .diff(r, s)
+                .map_err(|e| CompileError::Internal(e.to_string()))?;
+            if flat.arena.as_const(d) == Some(0.0) {
+                continue;
+            }
+            match a {
+                Access::Y(c) => y_entries.push((i, c as usize, d)),
+                Access::Yp(c) => yp_entries.push((i, c as usize, d)),
+            }
+        }
+    }
+    let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for &(i, c, _) in y_entries.iter().chain(&yp_entries) {
+        cols[c].push(i);
+    }
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut row_idx = Vec::new();
+    col_ptr.push(0);
+    for c in cols.iter_mut() {
+        c.sort_unstable();
+        c.dedup();
+        row_idx.extend_from_slice(c);
+        col_ptr.push(row_idx.len());
+    }
+    let pos = |i: usize, c: usize| -> u32 {
+        let (a, b) = (col_ptr[c], col_ptr[c + 1]);
+        (a + row_idx[a..b].binary_search(&i).unwrap_or(0)) as u32
+    };
+    let jac_y_pos: Vec<u32> = y_entries.iter().map(|&(i, c, _)| pos(i, c)).collect();
+    let jac_yp_pos: Vec<u32> = yp_entries.iter().map(|&(i, c, _)| pos(i, c)).collect();
+    let jac_exprs: Vec<ExprId> = y_entries.iter().chain(&yp_entries).map(|e| e.2).collect();
+    let jacobian = Program::compile(&flat.arena, &jac_exprs, &mut |s| slot_of(s), &relations)
+        .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
+
+    let indicator_exprs = relations.indicators(&mut flat.arena);
+    let indicators = Program::compile(
+        &flat.arena,
+        &indicator_exprs,
+        &mut |s| slot_of(s),
+        &relations,
+    )
+    .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
+
+    // Outputs: every variable of the model (kept or eliminated), in creation order; internal
+    // in-stream placeholders are left out.
+    let mut output_exprs = Vec::new();
+    let mut output_names = Vec::new();
+    let mut output_units = Vec::new();
+    for i in 0..flat.syms.len() {
+        let info = &flat.syms[i];
+        if !matches!(info.role, Role::Variable)
+            || info.name.starts_with("inStream(")
+            || info.name.starts_with("aux")
+        {
+            continue;
+        }
+        let s = SymId(i as u32);
+        let e = match replacement.get(i).copied().flatten() {
+            Some(r) => r,
+            None if dae.access.contains_key(&s) => flat.arena.sym(s),
+            None => continue,
+        };
+        output_exprs.push(e);
+        output_names.push(info.name.clone());
+        output_units.push(info.attrs.unit.clone());
+    }
+    let outputs = Program::compile(&flat.arena, &output_exprs, &mut |s| slot_of(s), &relations)
+        .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
+
+    let names: Vec<String> = dae.columns.iter().map(|&s| flat.name_of(s)).collect();
+    let y0: Vec<f64> = dae
+        .columns
+        .iter()
+        .map(|&s| flat.sym(s).attrs.start.unwrap_or(0.0))
+        .collect();
+    let fixed: Vec<bool> = dae
+        .columns
+        .iter()
+        .map(|&s| flat.sym(s).attrs.fixed)
+        .collect();
+    let nominal: Vec<f64> = dae
+        .columns
+        .iter()
+        .map(|&s| {
+            let a = &flat.sym(s).attrs;
+            a.nominal
+                .unwrap_or_else(|| a.start.map_or(1.0, |v| v.abs().max(1.0)))
+        })
+        .collect();
+    stats.equations = dae.equations.len();
+    stats.unknowns = n;
+    stats.states = dae.differential.iter().filter(|&&d| d).count();
+    stats.jacobian_nnz = row_idx.len();
+    stats.events = relations.len();
+    stats.blocks = dae.block_sizes.len();
+    stats.largest_block = dae.block_sizes.iter().copied().max().unwrap_or(0);
+    let row_origin = dae.equations.iter().map(|e| e.origin.clone()).collect();
+    Ok(CompiledModel {
+        differential: dae.differential.clone(),
+        flat,
+        names,
+        y0,
+        fixed,
+        nominal,
+        param_syms,
+        params,
+        residual,
+        jacobian,
+        col_ptr,
+        row_idx,
+        jac_y_pos,
+        jac_yp_pos,
+        relations,
+        indicators,
+        outputs,
+        output_names,
+        output_units,
+        row_origin,
+        stats,
+        dae,
+    })
+}
+
+/// Evaluation workspaces of a [`CompiledModel`], one per evaluating thread.
+#[derive(Clone, Debug)]
+pub struct Workspaces {
+    residual: Workspace,
+    jacobian: Workspace,
+    indicators: Workspace,
+    outputs: Workspace,
+    jac_out: Vec<f64>,
+}
+
+impl CompiledModel {
+    /// Number of unknowns.
+    pub fn size(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Fresh workspaces.
+    pub fn workspaces(&self) -> Workspaces {
+        Workspaces {
+            residual: self.residual.workspace(),
+            jacobian: self.jacobian.workspace(),
+            indicators: self.indicators.workspace(),
+            outputs: self.outputs.workspace(),
+            jac_out: vec![0.0; self.jacobian.n_outputs()],
+        }
+    }
+
+    /// Evaluates the residual `F(t, y, y')`.
+    pub fn eval_residual(
+        &self,
+        ws: &mut Workspaces,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        rel: Option<&[bool]>,
+        out: &mut [f64],
+    ) {
+        let banks: [&[f64]; 3] = [y, yp, &self.params];
+        self.residual.eval(
+            &mut ws.residual,
+            &EvalContext {
+                banks: &banks,
+                time: t,
+                relations: rel,
+            },
+            out,
+        );
+    }
+
+    /// Writes `dF/dy + cj dF/dy'` in CSC order into `values`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn assemble_jacobian(
+        &self,
+        ws: &mut Workspaces,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        rel: Option<&[bool]>,
+        cj: f64,
+        values: &mut [f64],
+    ) {
+        let banks: [&[f64]; 3] = [y, yp, &self.params];
+        self.jacobian.eval(
+            &mut ws.jacobian,
+            &EvalContext {
+                banks: &banks,
+                time: t,
+                relations: rel,
+            },
+            &mut ws.jac_out,
+        );
+        values.fill(0.0);
+        let ny = self.jac_y_pos.len();
+        for (k, &p) in self.jac_y_pos.iter().enumerate() {
+            values[p as usize] += ws.jac_out[k];
+        }
+        for (k, &p) in self.jac_yp_pos.iter().enumerate() {
+            values[p as usize] += cj * ws.jac_out[ny + k];
+        }
+    }
+
+    /// Evaluates the event indicators.
+    pub fn eval_indicators(
+        &self,
+        ws: &mut Workspaces,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        out: &mut [f64],
+    ) {
+        let banks: [&[f64]; 3] = [y, yp, &self.params];
+        self.indicators.eval(
+            &mut ws.indicators,
+            &EvalContext {
+                banks: &banks,
+                time: t,
+                relations: None,
+            },
+            out,
+        );
+    }
+
+    /// Evaluates every output variable.
+    pub fn eval_outputs(
+        &self,
+        ws: &mut Workspaces,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        rel: Option<&[bool]>,
+        out: &mut [f64],
+    ) {
+        let banks: [&[f64]; 3] = [y, yp, &self.params];
+        self.outputs.eval(
+            &mut ws.outputs,
+            &EvalContext {
+                banks: &banks,
+                time: t,
+                relations: rel,
+            },
+            out,
+        );
+    }
+
+    /// Live values of the event relations at a point (for initialization and after events).
+    pub fn eval_relations(
+        &self,
+        ws: &mut Workspaces,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        out: &mut [bool],
+    ) {
+        let mut g = vec![0.0; self.relations.len()];
+        self.eval_indicators(ws, t, y, yp, &mut g);
+        for (k, o) in out.iter_mut().enumerate() {
+            let (_, op, _, _) = self.relations.get(k);
+            *o = op.holds(g[k], 0.0);
+        }
+    }
+}

@@ -1,0 +1,324 @@
+//! The flat model: every variable, parameter and equation of a model with its hierarchy
+//! flattened into dotted names (`engine1.hpc.outlet.p`), and the [`Flattener`] that builds it from
+//! component instances and connections.
+
+use rustc_hash::FxHashMap;
+use t2t_domain::{
+    BuildError, Builder, Component, Domain, EqOrigin, MediumSpec, ParamValue, Sink, VarAttrs,
+    VarKind, VarOverrides,
+};
+use t2t_expr::{Arena, ExprId, SymId};
+
+use crate::error::CompileError;
+
+/// What a symbol stands for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Role {
+    /// An unknown of the model.
+    Variable,
+    /// The time derivative of another symbol.
+    Derivative {
+        /// The differentiated symbol.
+        of: SymId,
+    },
+    /// A parameter with its value.
+    Parameter {
+        /// Value.
+        value: f64,
+    },
+}
+
+/// A symbol of the flat model.
+#[derive(Clone, Debug)]
+pub struct SymInfo {
+    /// Full netlist path (`C1.v`, `der(C1.v)`).
+    pub name: String,
+    /// Meaning.
+    pub role: Role,
+    /// Attributes (unit, start, nominal...).
+    pub attrs: VarAttrs,
+    /// The derivative symbol, once one was created.
+    pub der: Option<SymId>,
+}
+
+/// An equation `residual = 0` with its origin.
+#[derive(Clone, Debug)]
+pub struct FlatEquation {
+    /// The residual.
+    pub residual: ExprId,
+    /// Where it came from.
+    pub origin: EqOrigin,
+}
+
+/// A port of an instance.
+#[derive(Clone, Debug)]
+pub struct PortInfo {
+    /// Full path, e.g. `R1.p`.
+    pub path: String,
+    /// Domain.
+    pub domain: Domain,
+    /// Medium name of a fluid port.
+    pub medium: Option<String>,
+    /// Symbols of the domain's variables, in [`Domain::variables`] order.
+    pub vars: Vec<SymId>,
+    /// `inStream(...)` placeholder symbols made on request, by variable index.
+    pub in_stream: Vec<Option<SymId>>,
+}
+
+/// One component instance.
+#[derive(Clone, Debug)]
+pub struct InstanceInfo {
+    /// Full path.
+    pub path: String,
+    /// Type name.
+    pub type_name: String,
+}
+
+/// The flat model.
+#[derive(Clone, Debug, Default)]
+pub struct FlatModel {
+    /// Expressions.
+    pub arena: Arena,
+    /// Symbols, indexed by [`SymId`].
+    pub syms: Vec<SymInfo>,
+    /// Equations.
+    pub equations: Vec<FlatEquation>,
+    /// Initial equations.
+    pub initial_equations: Vec<FlatEquation>,
+    /// Ports in creation order.
+    pub ports: Vec<PortInfo>,
+    /// Port index by path.
+    pub port_index: FxHashMap<String, u32>,
+    /// Instances in creation order.
+    pub instances: Vec<InstanceInfo>,
+    /// Connection sets as given (port paths).
+    pub connections: Vec<Vec<String>>,
+}
+
+impl FlatModel {
+    /// The info of a symbol.
+    pub fn sym(&self, s: SymId) -> &SymInfo {
+        &self.syms[s.0 as usize]
+    }
+
+    /// The symbol named `name`.
+    pub fn find(&self, name: &str) -> Option<SymId> {
+        self.syms
+            .iter()
+            .position(|s| s.name == name)
+            .map(|i| SymId(i as u32))
+    }
+
+    /// Creates a symbol.
+    pub fn add_sym(&mut self, name: String, role: Role, attrs: VarAttrs) -> SymId {
+        let id = SymId(self.syms.len() as u32);
+        self.syms.push(SymInfo {
+            name,
+            role,
+            attrs,
+            der: None,
+        });
+        id
+    }
+
+    /// The derivative symbol of `s`, created on first request.
+    pub fn der_sym(&mut self, s: SymId) -> SymId {
+        if let Some(d) = self.syms[s.0 as usize].der {
+            return d;
+        }
+        let base = &self.syms[s.0 as usize];
+        let mut attrs = VarAttrs::new(&format!("{}/s", base.attrs.unit));
+        attrs.nominal = base.attrs.nominal;
+        let name = format!("der({})", base.name);
+        let d = self.add_sym(name, Role::Derivative { of: s }, attrs);
+        self.syms[s.0 as usize].der = Some(d);
+        d
+    }
+
+    /// Printable name of a symbol.
+    pub fn name_of(&self, s: SymId) -> String {
+        self.syms
+            .get(s.0 as usize)
+            .map_or_else(|| format!("sym{}", s.0), |i| i.name.clone())
+    }
+
+    /// Formats an expression with symbol names.
+    pub fn show(&self, e: ExprId) -> String {
+        self.arena.display_limited(e, &|s| self.name_of(s), 300)
+    }
+}
+
+/// Builds a [`FlatModel`] from instances and connections.
+#[derive(Debug, Default)]
+pub struct Flattener {
+    model: FlatModel,
+}
+
+impl Flattener {
+    /// An empty flattener.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Read access to the model built so far.
+    pub fn model(&self) -> &FlatModel {
+        &self.model
+    }
+
+    /// Adds a parameter symbol named `path` with `value`.
+    pub fn add_parameter(&mut self, path: &str, value: f64, unit: &str) -> ExprId {
+        let s = self.model.add_sym(
+            path.to_string(),
+            Role::Parameter { value },
+            VarAttrs::new(unit),
+        );
+        self.model.arena.sym(s)
+    }
+
+    /// Instantiates `component` at `path` with `params` (in the order of its declaration).
+    ///
+    /// # Errors
+    /// When the component cannot build with these parameters.
+    pub fn add_instance(
+        &mut self,
+        path: &str,
+        component: &dyn Component,
+        params: &[ParamValue],
+        overrides: &VarOverrides,
+    ) -> Result<(), BuildError> {
+        let decl = component.decl();
+        for p in &decl.ports {
+            let medium = match &p.medium {
+                MediumSpec::None => None,
+                MediumSpec::Fixed(m) => Some(m.clone()),
+                MediumSpec::Param(name) => {
+                    let i = decl.params.iter().position(|d| &d.name == name);
+                    match i.and_then(|i| params.get(i)) {
+                        Some(ParamValue::Text(t)) => Some(t.clone()),
+                        _ => None,
+                    }
+                }
+            };
+            let port_path = format!("{path}.{}", p.name);
+            let vars = p
+                .domain
+                .variables()
+                .iter()
+                .map(|v| {
+                    let attrs = VarAttrs::new(v.unit).nominal(v.nominal).doc(v.doc);
+                    self.model
+                        .add_sym(format!("{port_path}.{}", v.name), Role::Variable, attrs)
+                })
+                .collect::<Vec<_>>();
+            let n = vars.len();
+            let idx = self.model.ports.len() as u32;
+            self.model.port_index.insert(port_path.clone(), idx);
+            self.model.ports.push(PortInfo {
+                path: port_path,
+                domain: p.domain,
+                medium,
+                vars,
+                in_stream: vec![None; n],
+            });
+        }
+        self.model.instances.push(InstanceInfo {
+            path: path.to_string(),
+            type_name: decl.name.clone(),
+        });
+        let mut b = Builder::new(&mut self.model, path, decl, params, overrides);
+        component.build(&mut b)
+    }
+
+    /// Records a connection set (two or more port paths).
+    pub fn connect(&mut self, ports: Vec<String>) {
+        self.model.connections.push(ports);
+    }
+
+    /// Generates the connection equations and returns the flat model.
+    ///
+    /// # Errors
+    /// Every connection problem found (unknown ports, domain or medium mismatches, signal inputs
+    /// driven twice or not at all).
+    pub fn finish(mut self) -> Result<FlatModel, Vec<CompileError>> {
+        let errors = crate::connect::connect(&mut self.model);
+        if errors.is_empty() {
+            Ok(self.model)
+        } else {
+            Err(errors)
+        }
+    }
+}
+
+impl Sink for FlatModel {
+    fn arena(&mut self) -> &mut Arena {
+        &mut self.arena
+    }
+
+    fn new_variable(&mut self, path: String, attrs: VarAttrs) -> SymId {
+        self.add_sym(path, Role::Variable, attrs)
+    }
+
+    fn port_variable(&mut self, port_path: &str, var: &str) -> Result<SymId, String> {
+        let &i = self
+            .port_index
+            .get(port_path)
+            .ok_or_else(|| format!("no port `{port_path}`"))?;
+        let p = &self.ports[i as usize];
+        let k = p
+            .domain
+            .variables()
+            .iter()
+            .position(|v| v.name == var)
+            .ok_or_else(|| format!("port `{port_path}` ({}) has no variable `{var}`", p.domain))?;
+        Ok(p.vars[k])
+    }
+
+    fn in_stream(&mut self, port_path: &str, var: &str) -> Result<ExprId, String> {
+        let &i = self
+            .port_index
+            .get(port_path)
+            .ok_or_else(|| format!("no port `{port_path}`"))?;
+        let p = &self.ports[i as usize];
+        let vars = p.domain.variables();
+        let k = vars
+            .iter()
+            .position(|v| v.name == var && v.kind == VarKind::Stream)
+            .ok_or_else(|| {
+                format!(
+                    "port `{port_path}` ({}) has no stream variable `{var}`",
+                    p.domain
+                )
+            })?;
+        let s = match p.in_stream[k] {
+            Some(s) => s,
+            None => {
+                let name = format!("inStream({port_path}.{var})");
+                let attrs = self.syms[p.vars[k].0 as usize].attrs.clone();
+                let s = self.add_sym(name, Role::Variable, attrs);
+                self.ports[i as usize].in_stream[k] = Some(s);
+                s
+            }
+        };
+        Ok(self.arena.sym(s))
+    }
+
+    fn derivative(&mut self, s: SymId) -> Result<ExprId, String> {
+        match self.syms.get(s.0 as usize).map(|i| &i.role) {
+            Some(Role::Parameter { .. }) => Ok(self.arena.zero()),
+            Some(_) => {
+                let d = self.der_sym(s);
+                Ok(self.arena.sym(d))
+            }
+            None => Err(format!("unknown symbol {}", s.0)),
+        }
+    }
+
+    fn equation(&mut self, residual: ExprId, origin: EqOrigin) {
+        self.equations.push(FlatEquation { residual, origin });
+    }
+
+    fn initial_equation(&mut self, residual: ExprId, origin: EqOrigin) {
+        self.initial_equations
+            .push(FlatEquation { residual, origin });
+    }
+}
