@@ -47,6 +47,21 @@ pub struct DummyDerivatives {
     pub levels: Vec<LevelChoice>,
 }
 
+impl DummyDerivatives {
+    /// Unknown mask of the index-reduced system: every variable except the states (dummy
+    /// derivatives, derivatives of states and algebraic variables are unknowns). Together with
+    /// *all* equations of the Pantelides result (original and differentiated) this is the
+    /// square, structurally nonsingular system the compiler sorts with matching + BLT; pass it
+    /// as `MatchOptions::allowed_vars`. `O(n)`.
+    pub fn unknown_mask(&self) -> Vec<bool> {
+        let mut m = vec![true; self.is_dummy.len()];
+        for s in &self.states {
+            m[s.idx()] = false;
+        }
+        m
+    }
+}
+
 /// Dummy derivatives with no numeric check. See [`dummy_derivatives_checked`].
 pub fn dummy_derivatives(
     p: &PantelidesResult,
@@ -330,6 +345,25 @@ mod tests {
         assert_eq!(d.levels[1].selected, vec![VarId(6)]);
         assert_eq!(d.states, vec![VarId(0), VarId(2)]);
         assert_eq!(d.dummies, vec![VarId(6), VarId(8), VarId(9), VarId(10)]);
+    }
+
+    #[test]
+    fn pendulum_index1_system_is_sortable() {
+        let p = pend();
+        let d = dummy_derivatives(&p, &[DEF; 9]).unwrap();
+        let mask = d.unknown_mask();
+        assert_eq!(mask.iter().filter(|&&u| u).count(), p.incidence.n_eqs());
+        let m = crate::maximum_matching(
+            &p.incidence,
+            &crate::MatchOptions {
+                allowed_vars: Some(&mask),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(m.covers_all_eqs());
+        let b = crate::blt(&p.incidence, &m).unwrap();
+        crate::verify::verify_blt(&p.incidence, &m, &b).unwrap();
     }
 
     #[test]

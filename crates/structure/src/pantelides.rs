@@ -210,6 +210,37 @@ pub fn pantelides_with<F>(
 where
     F: FnMut(&DiffRequest<'_>) -> Vec<VarId>,
 {
+    run(inc, der_of, opts, |r| {
+        diff(r).into_iter().map(|v| (v, None)).collect()
+    })
+}
+
+/// Like [`pantelides_with`], but the callback also returns each entry's `solvable` flag for
+/// the differentiated equation (the compiler knows it from the derivative expression).
+/// Same complexity.
+pub fn pantelides_with_flags<F>(
+    inc: &Incidence,
+    der_of: &[Option<VarId>],
+    opts: &PantelidesOptions,
+    mut diff: F,
+) -> Result<PantelidesResult>
+where
+    F: FnMut(&DiffRequest<'_>) -> Vec<(VarId, bool)>,
+{
+    run(inc, der_of, opts, |r| {
+        diff(r).into_iter().map(|(v, s)| (v, Some(s))).collect()
+    })
+}
+
+fn run<F>(
+    inc: &Incidence,
+    der_of: &[Option<VarId>],
+    opts: &PantelidesOptions,
+    mut diff: F,
+) -> Result<PantelidesResult>
+where
+    F: FnMut(&DiffRequest<'_>) -> Vec<(VarId, Option<bool>)>,
+{
     let n_eqs0 = inc.n_eqs();
     let n_vars0 = inc.n_vars();
     let mut anti_der = check_der_chains(n_vars0, der_of)?;
@@ -244,8 +275,8 @@ where
     let mut stack: Vec<(EqId, u32)> = Vec::new();
     let mut via: Vec<VarId> = Vec::new();
     // Scratch for building rows.
-    let mut row_stamp: Vec<u32> = vec![0; n_vars0];
-    let mut row_gen = 0u32;
+    let mut row_stamp: Vec<u64> = vec![0; n_vars0];
+    let mut row_gen = 0u64;
     let mut structural: Vec<VarId> = Vec::new();
     let mut entries: Vec<(VarId, bool)> = Vec::new();
     let mut solv_vars: Vec<VarId> = Vec::new();
@@ -389,11 +420,7 @@ where
                     }
                 }
                 // Dedupe structural (e may contain both v and der(v)).
-                row_gen = row_gen.wrapping_add(1);
-                if row_gen == 0 {
-                    row_stamp.iter_mut().for_each(|x| *x = 0);
-                    row_gen = 1;
-                }
+                row_gen += 1;
                 structural.retain(|v| {
                     let fresh = row_stamp[v.idx()] != row_gen;
                     row_stamp[v.idx()] = row_gen;
@@ -417,13 +444,9 @@ where
                 }
                 // Validate against structural (stamped with row_gen) and dedupe.
                 let check_gen = row_gen;
-                row_gen = row_gen.wrapping_add(1);
-                if row_gen == 0 {
-                    row_stamp.iter_mut().for_each(|x| *x = 0);
-                    row_gen = 1;
-                }
+                row_gen += 1;
                 entries.clear();
-                for &v in &actual {
+                for &(v, flag) in &actual {
                     let st = row_stamp.get(v.idx()).copied();
                     if st == Some(row_gen) {
                         continue; // duplicate
@@ -435,7 +458,8 @@ where
                         });
                     }
                     row_stamp[v.idx()] = row_gen;
-                    let solv = anti_der[v.idx()].is_some_and(|a| solv_mark[a.idx()]);
+                    let solv = flag
+                        .unwrap_or_else(|| anti_der[v.idx()].is_some_and(|a| solv_mark[a.idx()]));
                     entries.push((v, solv));
                 }
                 for &sv in &solv_vars {
@@ -621,6 +645,18 @@ pub(crate) mod tests {
             e,
             Err(StructureError::InvalidDifferentiatedIncidence { .. })
         ));
+    }
+
+    #[test]
+    fn callback_flags_used() {
+        let (inc, der) = pendulum();
+        let r = pantelides_with_flags(&inc, &der, &PantelidesOptions::default(), |q| {
+            q.structural.iter().map(|&v| (v, false)).collect()
+        })
+        .unwrap();
+        let e0d = r.eq_der[0].unwrap();
+        assert!(!r.incidence.is_solvable(e0d, VarId(9)));
+        assert_eq!(r.diff_count, vec![1, 1, 0, 0, 2]);
     }
 
     #[test]

@@ -116,6 +116,19 @@ fn pantelides_terminates_iff_precheck_passes() {
                 let d = dummy_derivatives(&r, &vec![StatePriority::Default; nv]).unwrap();
                 let rows: usize = d.levels.iter().map(|l| l.eqs.len()).sum();
                 assert_eq!(rows, d.dummies.len());
+                // The index-reduced system (all equations, all non-state variables) is square
+                // and structurally nonsingular.
+                let mask = d.unknown_mask();
+                assert_eq!(mask.iter().filter(|&&u| u).count(), r.incidence.n_eqs());
+                let m = maximum_matching(
+                    &r.incidence,
+                    &MatchOptions {
+                        allowed_vars: Some(&mask),
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                assert!(m.covers_all_eqs());
                 // Each highest eq is matched to a highest var.
                 for e in r.highest_eqs() {
                     let v = r.matching.var_of(e).unwrap();
