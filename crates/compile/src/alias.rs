@@ -22,7 +22,7 @@ use crate::flat::{FlatModel, Role};
 pub struct Aliases {
     /// For each symbol eliminated, its replacement expression (over kept symbols and parameters).
     pub replacement: Vec<Option<ExprId>>,
-    /// Indices (into the flat model's equations) of the equations that remain.
+    /// Indices (into the residuals given) of the equations that remain.
     pub kept: Vec<usize>,
     /// Number of variable-variable aliases removed.
     pub n_aliases: usize,
@@ -150,7 +150,7 @@ fn pattern(m: &mut FlatModel, r: ExprId) -> Option<Pattern> {
 ///
 /// # Errors
 /// When aliased variables carry conflicting fixed start values.
-pub fn eliminate(m: &mut FlatModel) -> Result<Aliases, CompileError> {
+pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, CompileError> {
     let n = m.syms.len();
     let mut uf = SignedUnionFind::new(n);
     let mut bound: Vec<Option<ExprId>> = vec![None; n];
@@ -158,8 +158,7 @@ pub fn eliminate(m: &mut FlatModel) -> Result<Aliases, CompileError> {
     let mut kept = Vec::new();
     let mut n_aliases = 0;
     let mut n_constants = 0;
-    for i in 0..m.equations.len() {
-        let r = m.equations[i].residual;
+    for (i, &r) in residuals.iter().enumerate() {
         match pattern(m, r) {
             Some(Pattern::Pair(a, s, b)) => {
                 let (ra, sa) = uf.find(a.0 as usize);

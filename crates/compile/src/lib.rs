@@ -45,28 +45,50 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
         ..CompileStats::default()
     };
     let t = Instant::now();
-    let aliases = alias::eliminate(&mut flat).map_err(|e| vec![e])?;
-    stats.aliases = aliases.n_aliases;
-    stats.constants = aliases.n_constants;
-    let kept_roots: Vec<t2t_expr::ExprId> = aliases
-        .kept
+    // Alias elimination to a fixed point: substituting one round's aliases exposes new ones
+    // (`v = p.v - n.v` becomes `v = p.v` once `n.v` is bound to ground).
+    let mut residuals: Vec<t2t_expr::ExprId> = flat.equations.iter().map(|e| e.residual).collect();
+    let mut kept: Vec<usize> = (0..residuals.len()).collect();
+    let mut replacement: Vec<Option<t2t_expr::ExprId>> = vec![None; flat.syms.len()];
+    for _round in 0..8 {
+        let a = alias::eliminate(&mut flat, &residuals).map_err(|e| vec![e])?;
+        stats.aliases += a.n_aliases;
+        stats.constants += a.n_constants;
+        let removed = a.n_aliases + a.n_constants;
+        replacement.resize(flat.syms.len(), None);
+        let roots: Vec<t2t_expr::ExprId> = a.kept.iter().map(|&k| residuals[k]).collect();
+        let new_repl = &a.replacement;
+        let mut map = |s: SymId| new_repl.get(s.0 as usize).copied().flatten();
+        residuals = flat.arena.substitute_many(&roots, &mut map);
+        kept = a.kept.iter().map(|&k| kept[k]).collect();
+        // Compose: earlier replacements are rewritten in terms of this round's survivors.
+        let earlier: Vec<(usize, t2t_expr::ExprId)> = replacement
+            .iter()
+            .enumerate()
+            .filter_map(|(i, r)| r.map(|r| (i, r)))
+            .collect();
+        let rewritten = flat
+            .arena
+            .substitute_many(&earlier.iter().map(|e| e.1).collect::<Vec<_>>(), &mut map);
+        for ((i, _), r) in earlier.into_iter().zip(rewritten) {
+            replacement[i] = Some(r);
+        }
+        for (i, r) in a.replacement.iter().enumerate() {
+            if let Some(r) = r {
+                replacement[i] = Some(*r);
+            }
+        }
+        if removed == 0 {
+            break;
+        }
+    }
+    let equations: Vec<_> = kept
         .iter()
-        .map(|&i| flat.equations[i].residual)
-        .collect();
-    let repl = &aliases.replacement;
-    let substituted = flat.arena.substitute_many(&kept_roots, &mut |s| {
-        repl.get(s.0 as usize).copied().flatten()
-    });
-    let equations: Vec<_> = aliases
-        .kept
-        .iter()
-        .zip(substituted)
+        .zip(residuals)
         .map(|(&i, r)| (r, flat.equations[i].origin.clone()))
         .collect();
     let unknowns: Vec<SymId> = (0..flat.syms.len())
-        .filter(|&i| {
-            matches!(flat.syms[i].role, Role::Variable) && aliases.replacement[i].is_none()
-        })
+        .filter(|&i| matches!(flat.syms[i].role, Role::Variable) && replacement[i].is_none())
         .map(|i| SymId(i as u32))
         .collect();
     stats.timings.push(("alias", t.elapsed().as_secs_f64()));
@@ -74,8 +96,7 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
     let dae = analyze::analyze(&mut flat, equations, &unknowns).map_err(|e| vec![e])?;
     stats.timings.push(("structure", t.elapsed().as_secs_f64()));
     let t = Instant::now();
-    let mut compiled =
-        codegen::generate(flat, dae, &aliases.replacement, stats).map_err(|e| vec![e])?;
+    let mut compiled = codegen::generate(flat, dae, &replacement, stats).map_err(|e| vec![e])?;
     compiled
         .stats
         .timings

@@ -100,11 +100,15 @@ fn check_jacobian(c: &CompiledModel, seed: u64) {
 fn rc_circuit_counts_after_alias_elimination() {
     let flat = rc().finish().unwrap();
     let c = compile_flat(flat).map_err(|e| format!("{e:?}")).unwrap();
-    // Hand count: after alias elimination the RC circuit keeps C1.v (state) and the current
-    // through the loop; everything else is an alias or a constant.
-    println!("{:?} {:?}", c.names, c.stats);
+    // Hand count: 18 flat variables (6 ports x 2, R1.v, R1.i, C1.v, C1.i, V1.i... see the
+    // components) reduce to the resistor voltage, the loop current and the capacitor voltage:
+    // every pin potential is a constant (ground, source) or an alias of C1.v, and every pin
+    // current an alias of the loop current.
+    let mut names = c.names.clone();
+    names.sort();
+    assert_eq!(names, ["C1.v", "R1.i", "R1.v"]);
     assert_eq!(c.stats.states, 1);
-    assert_eq!(c.stats.unknowns, c.stats.equations);
+    assert_eq!(c.stats.equations, 3);
     check_jacobian(&c, 1);
 }
 
