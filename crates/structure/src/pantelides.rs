@@ -88,8 +88,11 @@ impl PantelidesResult {
         let mut out = Vec::new();
         let mut cur = (e.idx() < self.eq_der.len()).then_some(e);
         while let Some(c) = cur {
+            if out.len() > self.eq_der.len() {
+                break; // corrupted (cyclic) tables; never loop forever
+            }
             out.push(c);
-            cur = self.eq_der[c.idx()];
+            cur = self.eq_der.get(c.idx()).copied().flatten();
         }
         out
     }
@@ -97,8 +100,11 @@ impl PantelidesResult {
     /// The original equation `e` was derived from (itself if original).
     pub fn original_eq(&self, e: EqId) -> EqId {
         let mut cur = e;
-        while let Some(a) = self.eq_anti.get(cur.idx()).copied().flatten() {
-            cur = a;
+        for _ in 0..=self.eq_anti.len() {
+            match self.eq_anti.get(cur.idx()).copied().flatten() {
+                Some(a) => cur = a,
+                None => break,
+            }
         }
         cur
     }
@@ -108,6 +114,9 @@ impl PantelidesResult {
         let mut cur = e;
         let mut k = 0;
         while let Some(a) = self.eq_anti.get(cur.idx()).copied().flatten() {
+            if k as usize > self.eq_anti.len() {
+                break; // corrupted (cyclic) tables
+            }
             cur = a;
             k += 1;
         }
@@ -117,8 +126,11 @@ impl PantelidesResult {
     /// The base variable of `v`'s derivative chain (`v` itself if it is no derivative).
     pub fn base_var(&self, v: VarId) -> VarId {
         let mut cur = v;
-        while let Some(a) = self.anti_der.get(cur.idx()).copied().flatten() {
-            cur = a;
+        for _ in 0..=self.anti_der.len() {
+            match self.anti_der.get(cur.idx()).copied().flatten() {
+                Some(a) => cur = a,
+                None => break,
+            }
         }
         cur
     }
@@ -645,6 +657,32 @@ pub(crate) mod tests {
             e,
             Err(StructureError::InvalidDifferentiatedIncidence { .. })
         ));
+    }
+
+    #[test]
+    fn verifier_catches_corruption() {
+        let (inc, der) = pendulum();
+        let good = pantelides(&inc, &der, &PantelidesOptions::default()).unwrap();
+        verify_pantelides(&good).unwrap();
+        let mut bad = good.clone();
+        bad.diff_count[4] = 1;
+        assert!(verify_pantelides(&bad).is_err());
+        let mut bad = good.clone();
+        bad.matching.unset_eq(EqId(2));
+        assert!(verify_pantelides(&bad).is_err());
+        let mut bad = good.clone();
+        // Cycle e0 -> e7 -> e0.
+        let e7 = bad.eq_der[0].unwrap();
+        bad.eq_der[e7.idx()] = Some(EqId(0));
+        bad.eq_anti[0] = Some(e7);
+        assert!(verify_pantelides(&bad).is_err());
+        assert!(bad.eq_chain(EqId(0)).len() <= bad.eq_der.len() + 1);
+        let _ = bad.original_eq(EqId(0));
+        let mut bad = good.clone();
+        bad.der_of[9] = Some(VarId(5)); // der(der(dx)) = dx: cycle
+        bad.anti_der[5] = Some(VarId(9));
+        assert!(verify_pantelides(&bad).is_err());
+        assert!(crate::dummy_derivatives(&bad, &[crate::StatePriority::Default; 9]).is_err());
     }
 
     #[test]

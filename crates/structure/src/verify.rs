@@ -212,6 +212,7 @@ pub fn verify_pantelides(r: &crate::PantelidesResult) -> Result<()> {
     if r.diff_count.len() != r.n_orig_eqs || r.n_orig_eqs > ne || r.n_orig_vars > nv {
         return fail("original sizes inconsistent".into());
     }
+    crate::pantelides::check_der_chains(nv, &r.der_of)?;
     for v in 0..nv {
         if let Some(d) = r.der_of[v] {
             if r.anti_der.get(d.idx()) != Some(&Some(VarId::from_idx(v))) {
@@ -247,9 +248,27 @@ pub fn verify_pantelides(r: &crate::PantelidesResult) -> Result<()> {
             if r.eq_der.get(a.idx()) != Some(&Some(eid)) {
                 return fail(format!("eq_anti/eq_der disagree at {eid}"));
             }
+            if e < r.n_orig_eqs {
+                return fail(format!("original equation {eid} has an antiderivative"));
+            }
         } else if e >= r.n_orig_eqs {
             return fail(format!("new equation {eid} has no antiderivative"));
         }
+    }
+    // Every equation lies on a chain starting at an original one (no cycles).
+    let mut reached = 0usize;
+    for e in 0..r.n_orig_eqs {
+        let mut cur = Some(EqId::from_idx(e));
+        while let Some(c) = cur {
+            reached += 1;
+            if reached > ne {
+                return fail("cycle in equation derivative chains".into());
+            }
+            cur = r.eq_der[c.idx()];
+        }
+    }
+    if reached != ne {
+        return fail("equation derivative chains do not cover all equations".into());
     }
     for (e, &c) in r.diff_count.iter().enumerate() {
         let len = r.eq_chain(EqId::from_idx(e)).len() as u32 - 1;
