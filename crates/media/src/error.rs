@@ -53,7 +53,9 @@ pub fn check_range(
     lo: f64,
     hi: f64,
 ) -> Result<(), MediaError> {
-    if value.is_finite() && value >= lo && value <= hi {
+    // Accept values a rounding error outside the bounds (e.g. −40 + 273.15 = 233.1499…).
+    let tol = 1e-12 * lo.abs().max(hi.abs()).max(1.0);
+    if value.is_finite() && value >= lo - tol && value <= hi + tol {
         Ok(())
     } else {
         Err(MediaError::OutOfRange {

@@ -61,6 +61,59 @@ pub fn mass_flow_parameter<S: Scalar>(mach: S, gamma: f64) -> S {
         * (mach * mach * (0.5 * (gamma - 1.0)) + 1.0).powf(-(gamma + 1.0) / (2.0 * (gamma - 1.0)))
 }
 
+/// Which isentropic relation an [`isentropic_function`] evaluates (argument: M, or p/pt for
+/// `MachFromPRatio`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isentropic {
+    /// T/Tt(M).
+    TRatio,
+    /// p/pt(M).
+    PRatio,
+    /// ρ/ρt(M).
+    RhoRatio,
+    /// A/A*(M).
+    AreaRatio,
+    /// M(p/pt).
+    MachFromPRatio,
+    /// ṁ√(R Tt)/(A pt) (M).
+    MassFlowParameter,
+}
+
+struct IsenKernel(Isentropic, f64);
+impl Kernel for IsenKernel {
+    fn arity(&self) -> usize {
+        1
+    }
+    fn eval<S: Scalar>(&self, a: &[S]) -> S {
+        let g = self.1;
+        match self.0 {
+            Isentropic::TRatio => t_ratio(a[0], g),
+            Isentropic::PRatio => p_ratio(a[0], g),
+            Isentropic::RhoRatio => rho_ratio(a[0], g),
+            Isentropic::AreaRatio => area_ratio(a[0], g),
+            Isentropic::MachFromPRatio => mach_from_p_ratio(a[0], g),
+            Isentropic::MassFlowParameter => mass_flow_parameter(a[0], g),
+        }
+    }
+    fn check(&self, a: &[f64]) -> Result<(), String> {
+        match self.0 {
+            Isentropic::MachFromPRatio => range_str("isentropic M(p/pt)", "p/pt", a[0], 1e-6, 1.0),
+            Isentropic::AreaRatio => range_str("isentropic A/A*", "M", a[0], 1e-6, 20.0),
+            _ => range_str("isentropic relation", "M", a[0], 0.0, 20.0),
+        }
+    }
+}
+
+/// An isentropic relation with constant `gamma` as an [`ExternalFunction`] of one argument,
+/// named `"isentropic.<Variant>(gamma=..)"`.
+pub fn isentropic_function(rel: Isentropic, gamma: f64) -> Arc<dyn ExternalFunction> {
+    AdFn::new(
+        format!("isentropic.{rel:?}(gamma={gamma})"),
+        IsenKernel(rel, gamma),
+    )
+    .shared()
+}
+
 /// Gas and regularisation parameters of an orifice.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OrificeGas {

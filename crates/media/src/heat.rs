@@ -192,19 +192,19 @@ pub fn htc<S: Scalar>(nu: S, k: S, dh: S) -> S {
 }
 
 /// Hydraulic diameter `4 A / P` from flow area and wetted perimeter, m.
-pub fn hydraulic_diameter(area: f64, wetted_perimeter: f64) -> f64 {
-    4.0 * area / wetted_perimeter
+pub fn hydraulic_diameter<S: Scalar>(area: S, wetted_perimeter: S) -> S {
+    area * 4.0 / wetted_perimeter
 }
 /// Hydraulic diameter of a rectangular passage `2ab/(a+b)` (plain plate-fin channel of clear
 /// fin spacing `a` and fin height `b`), m.
-pub fn hydraulic_diameter_rect(a: f64, b: f64) -> f64 {
-    2.0 * a * b / (a + b)
+pub fn hydraulic_diameter_rect<S: Scalar>(a: S, b: S) -> S {
+    a * b * 2.0 / (a + b)
 }
 /// Hydraulic diameter of an offset-strip-fin passage (Manglik & Bergles 1995, Exp. Therm. Fluid
 /// Sci. 10:171): `D_h = 4 s h l / [2(s l + h l + t h) + t s]` with clear spacing `s`, clear height
 /// `h`, strip length `l` and fin thickness `t`, m.
-pub fn hydraulic_diameter_offset_strip(s: f64, h: f64, l: f64, t: f64) -> f64 {
-    4.0 * s * h * l / (2.0 * (s * l + h * l + t * h) + t * s)
+pub fn hydraulic_diameter_offset_strip<S: Scalar>(s: S, h: S, l: S, t: S) -> S {
+    s * h * l * 4.0 / ((s * l + h * l + t * h) * 2.0 + t * s)
 }
 /// Aspect ratio (short/long side, in (0, 1]) of a rectangular passage.
 pub fn aspect_ratio(a: f64, b: f64) -> f64 {
@@ -249,6 +249,16 @@ pub enum Correlation {
     ShahLondonNuT,
     /// Shah & London fRe(α).
     ShahLondonFRe,
+    /// Heat transfer coefficient h(Nu, k, D_h) (paper Eq. 25).
+    Htc,
+    /// Entrance factor 1 + (D_h/L)^⅔ of (D_h/L).
+    EntranceFactor,
+    /// Hydraulic diameter 4A/P of (A, P).
+    HydraulicDiameter,
+    /// Rectangular-passage hydraulic diameter of (a, b).
+    HydraulicDiameterRect,
+    /// Offset-strip-fin hydraulic diameter of (s, h, l, t).
+    HydraulicDiameterOffsetStrip,
 }
 
 struct CorrKernel(Correlation);
@@ -256,8 +266,13 @@ impl Kernel for CorrKernel {
     fn arity(&self) -> usize {
         use Correlation::*;
         match self.0 {
-            PetukhovF | ShahLondonNuH1 | ShahLondonNuT | ShahLondonFRe => 1,
-            GnielinskiPetukhov | HaalandF | ColebrookF => 2,
+            PetukhovF | ShahLondonNuH1 | ShahLondonNuT | ShahLondonFRe | EntranceFactor => 1,
+            GnielinskiPetukhov
+            | HaalandF
+            | ColebrookF
+            | HydraulicDiameter
+            | HydraulicDiameterRect => 2,
+            HydraulicDiameterOffsetStrip => 4,
             _ => 3,
         }
     }
@@ -276,6 +291,11 @@ impl Kernel for CorrKernel {
             ShahLondonNuH1 => shah_london_nu_h1(a[0]),
             ShahLondonNuT => shah_london_nu_t(a[0]),
             ShahLondonFRe => shah_london_f_re(a[0]),
+            Htc => htc(a[0], a[1], a[2]),
+            EntranceFactor => entrance_factor(a[0]),
+            HydraulicDiameter => hydraulic_diameter(a[0], a[1]),
+            HydraulicDiameterRect => hydraulic_diameter_rect(a[0], a[1]),
+            HydraulicDiameterOffsetStrip => hydraulic_diameter_offset_strip(a[0], a[1], a[2], a[3]),
         }
     }
     fn check(&self, a: &[f64]) -> Result<(), String> {
@@ -309,6 +329,17 @@ impl Kernel for CorrKernel {
             }
             ShahLondonNuH1 | ShahLondonNuT | ShahLondonFRe => {
                 range_str(&w, "alpha", a[0], 0.0, 1.0)
+            }
+            Htc => {
+                range_str(&w, "k", a[1], 0.0, 1e3)?;
+                range_str(&w, "D_h", a[2], 1e-9, 1e3)
+            }
+            EntranceFactor => range_str(&w, "D_h/L", a[0], 0.0, 1.0),
+            HydraulicDiameter | HydraulicDiameterRect | HydraulicDiameterOffsetStrip => {
+                for v in a {
+                    range_str(&w, "dimension", *v, 1e-9, 1e3)?;
+                }
+                Ok(())
             }
         }
     }
