@@ -90,11 +90,24 @@ pub fn tear(inc: &Incidence, eqs: &[EqId], vars: &[VarId]) -> Result<TearingResu
             _ => {}
         }
     }
-    // Tear order: most occurrences first, then block order.
+    // Tear order: most non-solvable occurrences first (the variable cannot be computed from
+    // those equations anyway), then most occurrences, then block order. An equation is only
+    // retired once at most one of its block variables is unknown, so for the still-unknown
+    // variables these counts never change: a static order is exact.
+    let mut nonsolv = vec![0u32; nv];
+    for &(j, sol) in &row_ent {
+        if !sol {
+            nonsolv[j as usize] += 1;
+        }
+    }
     let mut tear_order: Vec<u32> = (0..nv as u32).collect();
     tear_order.sort_by_key(|&j| {
         let c = col_off[j as usize + 1] - col_off[j as usize];
-        (std::cmp::Reverse(c), j)
+        (
+            std::cmp::Reverse(nonsolv[j as usize]),
+            std::cmp::Reverse(c),
+            j,
+        )
     });
     let mut next_tear = 0usize;
 
@@ -190,6 +203,35 @@ mod tests {
                 (EqId(4), VarId(4))
             ]
         );
+    }
+
+    #[test]
+    fn pendulum_acceleration_block_one_tear() {
+        // Index-reduced pendulum, acceleration-level block: e2: dvx = -x F ; e3: dvy = -y F - g ;
+        // e6: d2/dt2 constraint (linear in ddx, ddy with coefficients x, y) ; e7: ddx = dvx ;
+        // e8: ddy = dvy.  Block vars ddx=v9, ddy=v10, dvy=v8, F=v4, dvx=v7 (known: x,y,dx,dy).
+        let v = VarId;
+        let mut rows = vec![Vec::new(); 9];
+        rows[2] = vec![(v(7), true), (v(0), false), (v(4), false)];
+        rows[3] = vec![(v(8), true), (v(1), false), (v(4), false)];
+        rows[6] = vec![
+            (v(0), false),
+            (v(1), false),
+            (v(5), false),
+            (v(6), false),
+            (v(9), false),
+            (v(10), false),
+        ];
+        rows[7] = vec![(v(5), false), (v(2), false), (v(9), true), (v(7), true)];
+        rows[8] = vec![(v(6), false), (v(3), false), (v(10), true), (v(8), true)];
+        let inc = Incidence::from_flagged_lists(11, &rows).unwrap();
+        let eqs = [EqId(7), EqId(6), EqId(8), EqId(3), EqId(2)];
+        let vars = [v(9), v(10), v(8), v(4), v(7)];
+        let t = tear(&inc, &eqs, &vars).unwrap();
+        verify_tearing(&inc, &eqs, &vars, &t).unwrap();
+        assert_eq!(t.tear_vars, vec![v(4)]);
+        assert_eq!(t.residuals, vec![EqId(6)]);
+        assert_eq!(t.assignments.len(), 4);
     }
 
     #[test]
