@@ -45,8 +45,8 @@ pub use fluid::{GasBoundaryMassFlowT, GasBoundaryPT, GasOrifice, GasPlenum};
 pub use rotational::{ConstantTorque, Damper, Fixed, Inertia, SpeedSource, Spring, TorqueSource};
 pub use signals::{Add, Constant, Feedback, Gain, Limiter, Ramp, Step, TimeTable, PI};
 pub use thermal::{
-    FixedHeatFlow, FixedTemperature, PrescribedHeatFlow, PrescribedTemperature, ThermalConductor,
-    ThermalMass,
+    FixedHeatFlow, FixedTemperature, PrescribedHeatFlow, PrescribedTemperature, TemperatureSensor,
+    ThermalConductor, ThermalMass,
 };
 
 /// Every standard component type, in documentation order (by category).
@@ -67,6 +67,7 @@ pub fn standard_components() -> Vec<Arc<dyn Component>> {
         Arc::new(PrescribedTemperature::new()),
         Arc::new(FixedTemperature::new()),
         Arc::new(FixedHeatFlow::new()),
+        Arc::new(TemperatureSensor::new()),
         // rotational
         Arc::new(Inertia::new()),
         Arc::new(Spring::new()),

@@ -121,3 +121,20 @@ component!(
     .equations(FQ_EQS),
     build: |this, b| { b.eqs(FQ_EQS) }
 );
+
+const SENSOR_EQS: &[&str] = &["port.Q_flow = 0", "y.u = port.T"];
+
+component!(
+    /// An ideal temperature sensor.
+    TemperatureSensor,
+    decl: ComponentDecl::new(
+        "TemperatureSensor",
+        "thermal",
+        "Ideal temperature sensor: the output is the port temperature.\n\n\
+         Assumptions: draws no heat; no lag (add one in the signal path if needed).",
+    )
+    .port(PortDecl::new("port", Domain::Heat, "measured heat port"))
+    .port(PortDecl::new("y", Domain::SignalOut, "temperature [K]"))
+    .equations(SENSOR_EQS),
+    build: |this, b| { b.eqs(SENSOR_EQS) }
+);
