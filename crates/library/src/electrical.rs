@@ -145,3 +145,35 @@ component!(
     .equations(G_EQS),
     build: |this, b| { b.eqs(G_EQS) }
 );
+
+const VS_EQS: &[&str] = &["p.i = 0", "n.i = 0", "y.u = p.v - n.v"];
+
+component!(
+    /// An ideal voltmeter.
+    VoltageSensor,
+    decl: two_pin(ComponentDecl::new(
+        "VoltageSensor",
+        "electrical",
+        "Ideal voltage sensor: the output is p.v - n.v.\n\n\
+         Assumptions: infinite input resistance (draws no current).",
+    ))
+    .port(PortDecl::new("y", Domain::SignalOut, "voltage p.v - n.v [V]"))
+    .equations(VS_EQS),
+    build: |this, b| { b.eqs(VS_EQS) }
+);
+
+const CS_EQS: &[&str] = &["p.v = n.v", "p.i + n.i = 0", "y.u = p.i"];
+
+component!(
+    /// An ideal ammeter.
+    CurrentSensor,
+    decl: two_pin(ComponentDecl::new(
+        "CurrentSensor",
+        "electrical",
+        "Ideal current sensor in series: the output is the current from p to n.\n\n\
+         Assumptions: zero resistance (p.v = n.v).",
+    ))
+    .port(PortDecl::new("y", Domain::SignalOut, "current from p to n [A]"))
+    .equations(CS_EQS),
+    build: |this, b| { b.eqs(CS_EQS) }
+);

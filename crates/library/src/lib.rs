@@ -39,14 +39,20 @@ use std::sync::Arc;
 use t2t_domain::{Component, Registry};
 
 pub use electrical::{
-    Capacitor, ConstantCurrent, ConstantVoltage, Ground, Inductor, Resistor, SignalVoltage,
+    Capacitor, ConstantCurrent, ConstantVoltage, CurrentSensor, Ground, Inductor, Resistor,
+    SignalVoltage, VoltageSensor,
 };
 pub use fluid::{GasBoundaryMassFlowT, GasBoundaryPT, GasOrifice, GasPlenum};
-pub use rotational::{ConstantTorque, Damper, Fixed, Inertia, SpeedSource, Spring, TorqueSource};
-pub use signals::{Add, Constant, Feedback, Gain, Limiter, Ramp, Step, TimeTable, PI};
+pub use rotational::{
+    ConstantTorque, Damper, Fixed, Inertia, SpeedSensor, SpeedSource, Spring, TorqueSensor,
+    TorqueSource,
+};
+pub use signals::{
+    Add, Constant, Feedback, FirstOrder, Gain, Integrator, Limiter, Ramp, Step, TimeTable, PI,
+};
 pub use thermal::{
-    FixedHeatFlow, FixedTemperature, PrescribedHeatFlow, PrescribedTemperature, TemperatureSensor,
-    ThermalConductor, ThermalMass,
+    FixedHeatFlow, FixedTemperature, HeatFlowSensor, PrescribedHeatFlow, PrescribedTemperature,
+    TemperatureSensor, ThermalConductor, ThermalMass,
 };
 
 /// Every standard component type, in documentation order (by category).
@@ -60,6 +66,8 @@ pub fn standard_components() -> Vec<Arc<dyn Component>> {
         Arc::new(SignalVoltage::new()),
         Arc::new(ConstantCurrent::new()),
         Arc::new(Ground::new()),
+        Arc::new(VoltageSensor::new()),
+        Arc::new(CurrentSensor::new()),
         // thermal
         Arc::new(ThermalMass::new()),
         Arc::new(ThermalConductor::new()),
@@ -68,6 +76,7 @@ pub fn standard_components() -> Vec<Arc<dyn Component>> {
         Arc::new(FixedTemperature::new()),
         Arc::new(FixedHeatFlow::new()),
         Arc::new(TemperatureSensor::new()),
+        Arc::new(HeatFlowSensor::new()),
         // rotational
         Arc::new(Inertia::new()),
         Arc::new(Spring::new()),
@@ -76,6 +85,8 @@ pub fn standard_components() -> Vec<Arc<dyn Component>> {
         Arc::new(ConstantTorque::new()),
         Arc::new(SpeedSource::new()),
         Arc::new(Fixed::new()),
+        Arc::new(SpeedSensor::new()),
+        Arc::new(TorqueSensor::new()),
         // signals
         Arc::new(Constant::new()),
         Arc::new(Step::new()),
@@ -86,6 +97,8 @@ pub fn standard_components() -> Vec<Arc<dyn Component>> {
         Arc::new(Feedback::new()),
         Arc::new(Limiter::new()),
         Arc::new(PI::new()),
+        Arc::new(Integrator::new()),
+        Arc::new(FirstOrder::new()),
         // fluid
         Arc::new(GasBoundaryPT::new()),
         Arc::new(GasBoundaryMassFlowT::new()),

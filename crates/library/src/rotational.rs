@@ -146,3 +146,38 @@ component!(
     .equations(FIXED_EQS),
     build: |this, b| { b.eqs(FIXED_EQS) }
 );
+
+const SPS_EQS: &[&str] = &["flange.tau = 0", "y.u = flange.w"];
+
+component!(
+    /// An ideal speed sensor.
+    SpeedSensor,
+    decl: ComponentDecl::new(
+        "SpeedSensor",
+        "rotational",
+        "Ideal speed sensor: the output is the flange speed.\n\n\
+         Assumptions: takes no torque.",
+    )
+    .port(PortDecl::new("flange", Domain::Shaft, "measured flange"))
+    .port(PortDecl::new("y", Domain::SignalOut, "angular speed [rad/s]"))
+    .equations(SPS_EQS),
+    build: |this, b| { b.eqs(SPS_EQS) }
+);
+
+const TQS_EQS: &[&str] = &["a.w = b.w", "a.tau + b.tau = 0", "y.u = a.tau"];
+
+component!(
+    /// An ideal torque sensor.
+    TorqueSensor,
+    decl: ComponentDecl::new(
+        "TorqueSensor",
+        "rotational",
+        "Ideal torque sensor in series: the output is the torque transmitted from a to b.\n\n\
+         Assumptions: rigid (a.w = b.w), massless.",
+    )
+    .port(PortDecl::new("a", Domain::Shaft, "flange a"))
+    .port(PortDecl::new("b", Domain::Shaft, "flange b"))
+    .port(PortDecl::new("y", Domain::SignalOut, "torque into flange a [N.m]"))
+    .equations(TQS_EQS),
+    build: |this, b| { b.eqs(TQS_EQS) }
+);

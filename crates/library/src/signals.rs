@@ -206,3 +206,46 @@ component!(
         b.eqs(PI_EQS)
     }
 );
+
+const INT_EQS: &[&str] = &["der(x) = k*u.u", "y.u = x"];
+
+component!(
+    /// An integrator.
+    Integrator,
+    decl: out(ComponentDecl::new(
+        "Integrator",
+        "signals",
+        "Integrator: dx/dt = k*u, y = x.\n\n\
+         State: `x` (start 0; set `start`/`fixed` on `x` for another initial output).",
+    ))
+    .port(PortDecl::new("u", Domain::SignalIn, "input"))
+    .param(ParamDecl::real("k", "1/s", 1.0, "integration gain"))
+    .var("x", "", "integral (state)")
+    .equations(INT_EQS),
+    build: |this, b| {
+        b.var("x", VarAttrs::new("").start(0.0).doc("integral"));
+        b.eqs(INT_EQS)
+    }
+);
+
+const FO_EQS: &[&str] = &["T*der(x) = k*u.u - x", "y.u = x"];
+
+component!(
+    /// A first-order lag.
+    FirstOrder,
+    decl: out(ComponentDecl::new(
+        "FirstOrder",
+        "signals",
+        "First-order lag: T*dx/dt = k*u - x, y = x.\n\n\
+         State: `x` (start 0). Use it for sensor or actuator dynamics.",
+    ))
+    .port(PortDecl::new("u", Domain::SignalIn, "input"))
+    .param(ParamDecl::real("k", "", 1.0, "static gain"))
+    .param(ParamDecl::required("T", "s", "time constant").positive())
+    .var("x", "", "lagged output (state)")
+    .equations(FO_EQS),
+    build: |this, b| {
+        b.var("x", VarAttrs::new("").start(0.0).doc("lagged output"));
+        b.eqs(FO_EQS)
+    }
+);

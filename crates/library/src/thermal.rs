@@ -138,3 +138,21 @@ component!(
     .equations(SENSOR_EQS),
     build: |this, b| { b.eqs(SENSOR_EQS) }
 );
+
+const HFS_EQS: &[&str] = &["a.T = b.T", "a.Q_flow + b.Q_flow = 0", "y.u = a.Q_flow"];
+
+component!(
+    /// An ideal heat flow sensor.
+    HeatFlowSensor,
+    decl: ComponentDecl::new(
+        "HeatFlowSensor",
+        "thermal",
+        "Ideal heat flow sensor in series: the output is the heat flow from a to b.\n\n\
+         Assumptions: no thermal resistance (a.T = b.T).",
+    )
+    .port(PortDecl::new("a", Domain::Heat, "side the heat flow enters"))
+    .port(PortDecl::new("b", Domain::Heat, "side the heat flow leaves"))
+    .port(PortDecl::new("y", Domain::SignalOut, "heat flow from a to b [W]"))
+    .equations(HFS_EQS),
+    build: |this, b| { b.eqs(HFS_EQS) }
+);
