@@ -136,7 +136,9 @@ fn plenum_decl() -> ComponentDecl {
          event, at every zero crossing of a port flow although the product is continuous). \
          With `isothermal = 1` the temperature is held at T_start and the energy balance is \
          dropped, giving dp/dt = R*T/V*(sum of port mass flows); the heat port then only \
-         reports T (leave it unconnected).",
+         reports T (leave it unconnected). The fuel-air ratio is balanced as a mass-weighted \
+         scalar, der(m*far) = sum of m_flow*actualStream(far), consistent with how inStream \
+         mixes it.",
     )
     .port(gas_port("inlet", "gas port (bidirectional)"))
     .port(gas_port("outlet", "gas port (bidirectional)"))
@@ -197,7 +199,12 @@ component!(
         if b.value("cp")? <= b.value("R")? {
             return Err(invalid("cp", "must exceed R (cv = cp - R > 0)"));
         }
-        let isothermal = b.integer("isothermal")? == 1;
+        // Accept the flag given as an integer or as a real 0/1.
+        let flag = b.value("isothermal")?;
+        if flag != 0.0 && flag != 1.0 {
+            return Err(invalid("isothermal", "must be 0 or 1"));
+        }
+        let isothermal = flag == 1.0;
         let p_start = b.value("p_start")?;
         let t_start = b.value("T_start")?;
         let far_start = b.value("far_start")?;

@@ -461,3 +461,10 @@ fn plenum_balances() {
     ]);
     assert!(m.eval(e, &vs, 0.0).abs() < 1e-14);
 }
+
+#[test]
+fn plenum_flag_accepts_real_zero_one() {
+    let c = comp("GasPlenum");
+    assert!(build(&c, "v", &[("isothermal", P::R(1.0))]).is_ok());
+    assert!(build(&c, "v", &[("isothermal", P::R(0.5))]).is_err());
+}
