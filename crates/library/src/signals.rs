@@ -146,7 +146,7 @@ component!(
     ))
     .port(PortDecl::new("u", Domain::SignalIn, "input"))
     .param(ParamDecl::required("u_max", "", "upper limit"))
-    .param(ParamDecl::real("u_min", "", f64::NEG_INFINITY, "lower limit (<= u_max)"))
+    .param(ParamDecl::required("u_min", "", "lower limit (<= u_max)"))
     .equations(LIM_EQS),
     build: |this, b| {
         if b.value("u_min")? > b.value("u_max")? {
@@ -187,8 +187,8 @@ component!(
     .param(ParamDecl::real("k", "", 1.0, "proportional gain (non-zero)"))
     .param(ParamDecl::real("Ti", "s", 1.0, "integral time").positive())
     .param(ParamDecl::real("Ni", "", 0.9, "anti-windup tracking time / Ti").positive())
-    .param(ParamDecl::real("y_max", "", f64::INFINITY, "upper output limit"))
-    .param(ParamDecl::real("y_min", "", f64::NEG_INFINITY, "lower output limit (< y_max)"))
+    .param(ParamDecl::real("y_max", "", 1e15, "upper output limit (default: no limit)"))
+    .param(ParamDecl::real("y_min", "", -1e15, "lower output limit, < y_max (default: no limit)"))
     .var("e", "", "control error u_s - u_m")
     .var("v", "", "unsaturated output")
     .var("x", "", "integral of the (corrected) error, unit of e times s (state)")

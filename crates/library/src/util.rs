@@ -1,6 +1,6 @@
 //! Helpers shared by the components: parameter validation and the declaration macro.
 
-use t2t_domain::{BuildError, Builder, ComponentDecl, ParamDefault, ParamKind};
+use t2t_domain::{BuildError, Builder, ComponentDecl, ParamKind};
 
 /// Checks every real and integer parameter of `decl` against its declared range (and that it
 /// is finite), so that no component builds with values it cannot represent.
@@ -16,9 +16,7 @@ pub(crate) fn check_params(decl: &ComponentDecl, b: &Builder<'_>) -> Result<(), 
                 message,
             })
         };
-        // Infinite values are allowed only where the default is infinite (open limits).
-        let open = matches!(p.default, ParamDefault::Number(d) if d.is_infinite());
-        if v.is_nan() || (v.is_infinite() && !open) {
+        if !v.is_finite() {
             return bad(format!("{v} is not a finite number"));
         }
         match p.min {
