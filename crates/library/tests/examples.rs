@@ -149,6 +149,21 @@ fn examples_use_registered_components_correctly() {
     }
 }
 
+#[test]
+fn smoke_model_has_every_component() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/examples/all_components_smoke.ron"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    for name in standard_registry().names() {
+        assert!(
+            text.contains(&format!("(type: \"{name}\"")),
+            "all_components_smoke.ron lacks {name}"
+        );
+    }
+}
+
 /// plenum_blowdown.ron: integrating dp/dt = R*T/V*(-m(p)) with the orifice's own flow function
 /// gives the quoted p(1 s) = 334533 Pa (choked, exponential decay).
 #[test]
