@@ -120,9 +120,14 @@ impl Hd {
         }
         Hd { c, k: k as u8 }
     }
-    /// The coefficient of the product of all `k` perturbations: the mixed partial derivative.
-    pub fn top(&self) -> f64 {
-        self.c[(1usize << self.k) - 1]
+    /// The coefficient of the product of the first `k` perturbations: the mixed partial
+    /// derivative of order `k` (zero if the number carries fewer perturbations, e.g. a constant
+    /// branch).
+    pub fn top(&self, k: usize) -> f64 {
+        if k > self.k as usize {
+            return 0.0;
+        }
+        self.c[(1usize << k) - 1]
     }
     fn n(&self) -> usize {
         1 << self.k
@@ -415,7 +420,7 @@ impl<K: Kernel> AdFn<K> {
             }
             *h = Hd::var(args[i], mask, k);
         }
-        self.kernel.eval(&hd[..n]).top()
+        self.kernel.eval(&hd[..n]).top(k)
     }
 }
 

@@ -219,8 +219,8 @@ fn poly_s<S: Scalar>(a: &[f64; 9], t: S) -> S {
         + a[8]
 }
 
-/// `(cp/R, h/R, s°/R)` of one species on the blended, extended NASA curve.
-fn species<S: Scalar>(sp: usize, t: S) -> [S; 3] {
+/// `(cp/R, h/R, s°/R, d(s°/R)/dT)` of one species on the blended, extended NASA curve.
+fn species<S: Scalar>(sp: usize, t: S) -> [S; 4] {
     let lo = &NASA[sp][0];
     let hi = &NASA[sp][1];
     let tr = t.re();
@@ -229,20 +229,22 @@ fn species<S: Scalar>(sp: usize, t: S) -> [S; 3] {
         let cp = poly_cp(lo, tb);
         let h = poly_h(lo, tb) + cp * (t - T_MIN);
         let s = poly_s(lo, tb) + cp * (t / T_MIN).ln();
-        return [cp, h, s];
+        return [cp, h, s, cp / t];
     }
     if tr > T_MAX {
         let tb = S::cst(T_MAX);
         let cp = poly_cp(hi, tb);
         let h = poly_h(hi, tb) + cp * (t - T_MAX);
         let s = poly_s(hi, tb) + cp * (t / T_MAX).ln();
-        return [cp, h, s];
+        return [cp, h, s, cp / t];
     }
     if tr <= T_MID - BLEND_HALF {
-        return [poly_cp(lo, t), poly_h(lo, t), poly_s(lo, t)];
+        let cp = poly_cp(lo, t);
+        return [cp, poly_h(lo, t), poly_s(lo, t), cp / t];
     }
     if tr >= T_MID + BLEND_HALF {
-        return [poly_cp(hi, t), poly_h(hi, t), poly_s(hi, t)];
+        let cp = poly_cp(hi, t);
+        return [cp, poly_h(hi, t), poly_s(hi, t), cp / t];
     }
     let x = (t - (T_MID - BLEND_HALF)) / (2.0 * BLEND_HALF);
     let w = smootherstep(x);
@@ -255,7 +257,8 @@ fn species<S: Scalar>(sp: usize, t: S) -> [S; 3] {
     let h = one_w * hl + w * hh;
     let cp = one_w * cl + w * ch + dw * (hh - hl);
     let s = one_w * sl + w * sh;
-    [cp, h, s]
+    let ds = (one_w * cl + w * ch) / t + dw * (sh - sl);
+    [cp, h, s, ds]
 }
 
 /// Composition model of an ideal-gas mixture: air plus complete lean combustion products.
@@ -309,10 +312,10 @@ impl Mix {
         let w = self.weights(far);
         w.iter().fold(S::cst(0.0), |acc, &x| acc + x)
     }
-    /// `[cp, h, s°]`, mass specific.
-    fn props<S: Scalar>(&self, t: S, far: S) -> [S; 3] {
+    /// `[cp, h, s°, ds°/dT]`, mass specific.
+    fn props<S: Scalar>(&self, t: S, far: S) -> [S; 4] {
         let w = self.weights(far);
-        let mut out = [S::cst(0.0); 3];
+        let mut out = [S::cst(0.0); 4];
         for (i, wi) in w.iter().enumerate() {
             if self.y_air[i] == 0.0 && self.dy_fuel[i] == 0.0 {
                 continue;
@@ -321,6 +324,7 @@ impl Mix {
             out[0] = out[0] + *wi * p[0];
             out[1] = out[1] + *wi * p[1];
             out[2] = out[2] + *wi * p[2];
+            out[3] = out[3] + *wi * p[3];
         }
         out
     }
@@ -341,7 +345,7 @@ impl Mix {
             if mode == 0 {
                 (p[1], p[0])
             } else {
-                (p[2], p[0] / t)
+                (p[2], p[3])
             }
         };
         let (flo, dlo) = eval(T_MIN);
@@ -403,7 +407,7 @@ impl Mix {
         let order = max_order(&[s0, far]);
         lift_root(t0, order, |t: S| {
             let p = self.props(t, far);
-            (p[2] - s0, p[0] / t)
+            (p[2] - s0, p[3])
         })
     }
 }
