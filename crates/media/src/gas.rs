@@ -702,3 +702,48 @@ impl Gas {
         self.mix.t_from_h(h, far)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The raw NASA ranges meet at 1000 K with small value mismatches but different cp slopes,
+    /// which is why h and s° are blended over 950–1050 K. Records the mismatch sizes quoted in
+    /// docs/physics/media.md.
+    #[test]
+    fn raw_ranges_mismatch_at_1000_k() {
+        let mut worst_cp: f64 = 0.0;
+        let mut worst_h: f64 = 0.0;
+        let mut worst_slope: f64 = 0.0;
+        for sp in 0..NSP {
+            let (lo, hi) = (&NASA[sp][0], &NASA[sp][1]);
+            let (cl, ch) = (poly_cp(lo, T_MID), poly_cp(hi, T_MID));
+            worst_cp = worst_cp.max((cl - ch).abs() / ch);
+            worst_h = worst_h.max((poly_h(lo, T_MID) - poly_h(hi, T_MID)).abs() / ch / T_MID);
+            let d = |a: &[f64; 9]| (poly_cp(a, T_MID + 1e-3) - poly_cp(a, T_MID - 1e-3)) / 2e-3;
+            worst_slope = worst_slope.max((d(lo) - d(hi)).abs() * T_MID / ch);
+        }
+        // Values agree to better than 1e-4 relative; the slopes do not.
+        assert!(worst_cp < 1e-4, "{worst_cp}");
+        assert!(worst_h < 1e-4, "{worst_h}");
+        assert!(worst_slope > 1e-3, "{worst_slope}");
+        eprintln!("cp {worst_cp:e}, h {worst_h:e}, T dcp/dT / cp {worst_slope:e}");
+    }
+
+    /// Inside the blend, ds°/dT differs from cp/T only by w'·[(s_hi − s_lo) − (h_hi − h_lo)/T],
+    /// a thermodynamic inconsistency quoted in the docs; it must stay below 1e-5 relative.
+    #[test]
+    fn blend_gibbs_consistency() {
+        let m = Mix::new(12.0, 23.0);
+        let mut worst: f64 = 0.0;
+        for far in [0.0, 0.03, 0.06] {
+            for k in 0..=100 {
+                let t = 950.0 + k as f64;
+                let p = m.props(t, far);
+                worst = worst.max((p[3] - p[0] / t).abs() / (p[0] / t));
+            }
+        }
+        eprintln!("max |ds/dT - cp/T| / (cp/T) in blend: {worst:e}");
+        assert!(worst < 1e-5, "{worst}");
+    }
+}

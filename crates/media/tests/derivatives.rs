@@ -2,6 +2,8 @@
 //! differences (`t2t_expr::max_partial_error`, 1e-6 relative) on grids over the valid range, plus
 //! exactness checks against closed-form identities.
 
+#![allow(clippy::cloned_ref_to_slice_refs)]
+
 use std::sync::Arc;
 
 use t2t_expr::{max_partial_error, ExternalFunction};
@@ -248,9 +250,9 @@ fn flight_functions() {
     let m = lin(0.05, 3.0, 9);
     let t = vec![216.65, 288.15];
     let p = vec![2.0e4, 101_325.0];
-    for q in [FlightQuantity::Tas] {
+    {
         check(
-            &flight_function(q, 1.4, 287.05),
+            &flight_function(FlightQuantity::Tas, 1.4, 287.05),
             &grid(&[m.clone(), t.clone()]),
             1e-12,
         );
