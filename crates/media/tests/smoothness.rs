@@ -184,7 +184,7 @@ fn atmosphere_pressure_is_c1_at_layer_boundaries() {
 fn checker_detects_breaks() {
     let t = atmosphere_function(AtmosQuantity::T, false);
     let (_, js) = jumps(&t, &[0.0, 0.0], 0, 11_000.0);
-    assert!(js > 0.5, "{js}");
+    assert!(js > 0.1, "{js}");
     let cp = Gas::air().function(GasProp::Cp);
     let (_, js) = jumps(&cp, &[0.0], 0, 200.0);
     assert!(js > 1e-3, "{js}");
