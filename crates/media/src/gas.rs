@@ -715,8 +715,8 @@ mod tests {
         let mut worst_cp: f64 = 0.0;
         let mut worst_h: f64 = 0.0;
         let mut worst_slope: f64 = 0.0;
-        for sp in 0..NSP {
-            let (lo, hi) = (&NASA[sp][0], &NASA[sp][1]);
+        for sp in NASA.iter() {
+            let (lo, hi) = (&sp[0], &sp[1]);
             let (cl, ch) = (poly_cp(lo, T_MID), poly_cp(hi, T_MID));
             worst_cp = worst_cp.max((cl - ch).abs() / ch);
             worst_h = worst_h.max((poly_h(lo, T_MID) - poly_h(hi, T_MID)).abs() / ch / T_MID);

@@ -202,9 +202,9 @@ pub fn register_table_file(path: impl AsRef<Path>) -> Result<Medium, MediaError>
 #[derive(Deserialize)]
 struct RonTable {
     #[serde(default)]
-    name: Option<String>,
+    name: String,
     #[serde(default)]
-    source: Option<String>,
+    source: String,
     rows: Vec<(f64, f64, f64, f64, f64)>,
 }
 
@@ -236,8 +236,8 @@ pub fn load_table_file(path: &Path) -> Result<Liquid, MediaError> {
             ))
         })?;
         (
-            t.name,
-            t.source,
+            Some(t.name).filter(|n| !n.is_empty()),
+            Some(t.source).filter(|s| !s.is_empty()),
             t.rows
                 .into_iter()
                 .map(|r| [r.0, r.1, r.2, r.3, r.4])
