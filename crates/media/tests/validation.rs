@@ -458,3 +458,81 @@ fn pao_data_sets_are_selectable() {
     assert!(!a.same_as(&b));
     assert!(medium("PAO-CoolProp").unwrap().same_as(&a));
 }
+
+/// Source: CoolProp Air (Lemmon et al. 2000, real gas): compressor 288.15 K / 1 atm, PR 10,
+/// η 0.85 → 597.92 K; turbine 1500 K / 10 bar, PR 0.25, η 0.9 → 1115.55 K, computed from
+/// h(s_in, p_out) with CoolProp's own state functions. The NASA ideal-gas versions agree to
+/// 0.1 % (the difference is the real-gas effect).
+#[test]
+fn variable_cp_machines_vs_coolprop() {
+    let script = "import CoolProp.CoolProp as CP\n\
+p1=101325.0; T1=288.15\n\
+h1=CP.PropsSI('H','T',T1,'P',p1,'Air'); s1=CP.PropsSI('S','T',T1,'P',p1,'Air')\n\
+hs=CP.PropsSI('H','S',s1,'P',10*p1,'Air'); h2=h1+(hs-h1)/0.85\n\
+print(CP.PropsSI('T','H',h2,'P',10*p1,'Air'))\n\
+p1=1e6; T1=1500.0\n\
+h1=CP.PropsSI('H','T',T1,'P',p1,'Air'); s1=CP.PropsSI('S','T',T1,'P',p1,'Air')\n\
+hs=CP.PropsSI('H','S',s1,'P',0.25*p1,'Air'); h2=h1-0.9*(h1-hs)\n\
+print(CP.PropsSI('T','H',h2,'P',0.25*p1,'Air'))\n";
+    let v = python_coolprop(script);
+    let air = Gas::air();
+    let tc = t2t_media::turbo::compressor_t_out(&air, 288.15, 10.0, 0.85, 0.0).unwrap();
+    let tt = t2t_media::turbo::turbine_t_out(&air, 1500.0, 0.25, 0.9, 0.0).unwrap();
+    assert!(rel(tc, v[0]) < 1e-3, "{tc} vs {}", v[0]);
+    assert!(rel(tt, v[1]) < 1e-3, "{tt} vs {}", v[1]);
+}
+
+/// The paper's Eqs. 8 and 9 as printed are wrong: Eq. 8 gives a different compressor exit
+/// temperature, Eq. 9 makes a turbine heat the gas. (Documented in docs/physics/corrections.md.)
+#[test]
+fn paper_eqs_8_9_as_printed_disagree() {
+    let k = 0.4 / 1.4;
+    let eq8 = 288.15 * (1.0 + 10.0 / 0.85_f64).powf(k);
+    let eq9 = 1500.0 * (1.0 + 0.9 * 4.0_f64).powf(k);
+    assert!((eq8 - 603.66).abs() > 5.0, "{eq8}");
+    assert!(eq9 > 1500.0, "{eq9}");
+}
+
+/// The paper's Eqs. 13–16 chain (throat Mach from p_in/p_out, throat density and temperature,
+/// ṁ = A M ρ_th a_th) equals the textbook unchoked orifice law when p_in is the stagnation and
+/// p_out the back pressure, but past the critical ratio it gives M > 1 and a mass flow that
+/// falls again; the clamp at pr* (Eq. 17) is required. Cd is absent from the paper.
+#[test]
+fn paper_eqs_13_17_chain_vs_textbook() {
+    let (g, r, t0, p0, a) = (1.4, 287.05, 400.0, 500e3, 1e-4);
+    let gas = OrificeGas {
+        gamma: g,
+        r,
+        dp_reg_rel: 0.005,
+    };
+    let chain = |pb: f64| {
+        let m2 = 2.0 / (g - 1.0) * ((p0 / pb).powf((g - 1.0) / g) - 1.0);
+        let rho0 = p0 / (r * t0);
+        let fac = 1.0 / (1.0 + 0.5 * (g - 1.0) * m2);
+        let rho_th = rho0 * fac.powf(1.0 / (g - 1.0));
+        let t_th = t0 * fac;
+        (a * m2.sqrt() * rho_th * (g * r * t_th).sqrt(), m2.sqrt())
+    };
+    for pb in [300e3, 400e3, 480e3] {
+        let (m, mach) = chain(pb);
+        assert!(mach < 1.0);
+        assert!(rel(m, orifice_mdot(p0, pb, t0, t0, a, 1.0, &gas)) < 1e-12);
+    }
+    let (m_low, mach_low) = chain(100e3);
+    assert!(mach_low > 1.0);
+    assert!(m_low < 0.9 * orifice_mdot(p0, 100e3, t0, t0, a, 1.0, &gas));
+}
+
+/// The paper's Eq. 22 as printed (no square root on f/2 in the denominator) versus Gnielinski:
+/// with the Fanning factor f_F = f_D/4 the numerator f/2 is right, the missing root is not.
+#[test]
+fn paper_eq_22_as_printed_disagrees() {
+    let (re, pr, fd): (f64, f64, f64) = (1e5, 1.2, 0.0185);
+    let ff = fd / 4.0;
+    let printed =
+        (ff / 2.0) * (re - 1000.0) * pr / (1.0 + 12.7 * (ff / 2.0) * (pr.powf(2.0 / 3.0) - 1.0));
+    let with_root = (ff / 2.0) * (re - 1000.0) * pr
+        / (1.0 + 12.7 * (ff / 2.0).sqrt() * (pr.powf(2.0 / 3.0) - 1.0));
+    assert!(rel(with_root, 254.626827) < 1e-8);
+    assert!(rel(printed, 254.626827) > 0.05, "{printed}");
+}
