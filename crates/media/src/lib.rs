@@ -12,6 +12,22 @@
 //! Every function is written once, generically over [`ad::Scalar`]; the `f64` instance is the
 //! plain Rust function and the hyper-dual instance gives exact partial derivatives of any order
 //! (see [`ad`]). Physics, sources and validation: `docs/physics/media.md`.
+//!
+//! ```
+//! use t2t_media::{medium, Gas, GasProp};
+//! // Plain functions.
+//! let air = Gas::air();
+//! let cp = air.cp(300.0, 0.0).unwrap();
+//! assert!((cp - 1004.83).abs() < 0.01);
+//! // The same property as an ExternalFunction with exact partials.
+//! let h = air.function(GasProp::H);
+//! assert!((h.partial(0).unwrap().eval(&[300.0]) - cp).abs() < 1e-9);
+//! // By medium name, with a kind for port checks.
+//! let pao = medium("PAO").unwrap();
+//! let (mu, args) = pao.function("mu").unwrap();
+//! assert_eq!(args, ["T"]);
+//! assert!(mu.eval(&[293.15]) > 0.0);
+//! ```
 
 pub mod ad;
 pub mod atmos;

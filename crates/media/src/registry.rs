@@ -34,7 +34,10 @@ use std::sync::{Arc, OnceLock, RwLock};
 use serde::Deserialize;
 
 use crate::error::MediaError;
-use crate::gas::Gas;
+use t2t_expr::ExternalFunction;
+
+use crate::gas::{Gas, GasProp};
+use crate::liquid::LiquidProp;
 use crate::liquid::{self, Curve, Liquid, Pchip, Viscosity};
 
 /// Whether a medium is a gas or a liquid (connected ports must share the medium).
@@ -88,7 +91,70 @@ impl Medium {
     pub fn same_as(&self, other: &Medium) -> bool {
         self.name() == other.name()
     }
+
+    /// Property names accepted by [`Medium::function`].
+    pub fn property_names(&self) -> &'static [&'static str] {
+        match self {
+            Medium::Gas(_) => &GAS_PROPS,
+            Medium::Liquid(_) => &LIQUID_PROPS,
+        }
+    }
+
+    /// A property of this medium as an [`ExternalFunction`] with exact partials, by name.
+    /// Gases: `cp, h, s0, gamma, mu, k` of `(T[, far])`, `s, rho` of `(T, p[, far])`, `R` of
+    /// `([far])`, `T_of_h` of `(h[, far])`, `T_of_s_p` of `(s, p[, far])` (`far` only for
+    /// `CombustionGas`; `mu` and `k` never take it). Liquids: `rho, cp, h, mu, nu, k, Pr` of `(T)`.
+    /// Returns the argument names alongside.
+    pub fn function(
+        &self,
+        property: &str,
+    ) -> Result<(Arc<dyn ExternalFunction>, Vec<&'static str>), MediaError> {
+        let unknown = || MediaError::InvalidInput {
+            what: self.name().to_string(),
+            message: format!(
+                "unknown property `{property}`; known: {}",
+                self.property_names().join(", ")
+            ),
+        };
+        match self {
+            Medium::Gas(g) => {
+                let p = match property {
+                    "cp" => GasProp::Cp,
+                    "h" => GasProp::H,
+                    "s0" => GasProp::S0,
+                    "s" => GasProp::S,
+                    "gamma" => GasProp::Gamma,
+                    "R" => GasProp::R,
+                    "rho" => GasProp::Rho,
+                    "T_of_h" => GasProp::TFromH,
+                    "T_of_s_p" => GasProp::TFromS,
+                    "mu" => GasProp::Mu,
+                    "k" => GasProp::K,
+                    _ => return Err(unknown()),
+                };
+                Ok((g.function(p), p.arg_names(g.has_far())))
+            }
+            Medium::Liquid(l) => {
+                let p = match property {
+                    "rho" => LiquidProp::Rho,
+                    "cp" => LiquidProp::Cp,
+                    "h" => LiquidProp::H,
+                    "mu" => LiquidProp::Mu,
+                    "nu" => LiquidProp::Nu,
+                    "k" => LiquidProp::K,
+                    "Pr" => LiquidProp::Pr,
+                    _ => return Err(unknown()),
+                };
+                Ok((l.function(p), vec!["T"]))
+            }
+        }
+    }
 }
+
+const GAS_PROPS: [&str; 11] = [
+    "cp", "h", "s0", "s", "gamma", "R", "rho", "T_of_h", "T_of_s_p", "mu", "k",
+];
+const LIQUID_PROPS: [&str; 7] = ["rho", "cp", "h", "mu", "nu", "k", "Pr"];
 
 struct Registry {
     media: BTreeMap<String, Medium>,

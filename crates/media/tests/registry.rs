@@ -303,3 +303,29 @@ fn external_functions_do_not_panic() {
         let _ = f.eval(&[]);
     }
 }
+
+#[test]
+fn medium_functions_by_name() {
+    for name in medium_names() {
+        let m = medium(&name).unwrap();
+        for prop in m.property_names() {
+            let (f, args) = m.function(prop).unwrap();
+            assert_eq!(f.arity(), args.len(), "{name}.{prop}");
+            assert!(
+                f.name().contains(prop) || *prop == "T_of_s_p" || *prop == "T_of_h",
+                "{}",
+                f.name()
+            );
+        }
+        assert!(m.function("viscosity").is_err());
+    }
+    let (f, args) = medium("CombustionGas")
+        .unwrap()
+        .function("T_of_s_p")
+        .unwrap();
+    assert_eq!(args, ["s", "p", "far"]);
+    assert_eq!(f.arity(), 3);
+    let (f, args) = medium("Air").unwrap().function("h").unwrap();
+    assert_eq!(args, ["T"]);
+    assert!((f.partial(0).unwrap().eval(&[300.0]) - 1004.83).abs() < 0.01);
+}
