@@ -250,17 +250,19 @@ component!(
 /// Named intermediate expressions of the orifice flow function, in definition order.
 const ORIFICE_LETS: &[(&str, &str)] = &[
     ("pr_crit", "(2/(gamma + 1))^(gamma/(gamma - 1))"),
-    ("T_a", "inStream(a.h_outflow)/cp"),
-    ("T_b", "inStream(b.h_outflow)/cp"),
+    ("T_a", "max(inStream(a.h_outflow)/cp, 1)"),
+    ("T_b", "max(inStream(b.h_outflow)/cp, 1)"),
     ("s_lin", "min(max(0.5 + 0.5*(a.p - b.p)/dp_small, 0), 1)"),
     ("s_up", "s_lin^2*(3 - 2*s_lin)"),
     ("T_up", "T_b + (T_a - T_b)*s_up"),
-    ("p_up", "max(a.p, b.p)"),
-    ("pr_ab", "max(b.p/a.p, pr_crit)"),
-    ("pr_ba", "max(a.p/b.p, pr_crit)"),
+    ("p_a", "max(a.p, 1)"),
+    ("p_b", "max(b.p, 1)"),
+    ("p_up", "max(p_a, p_b)"),
+    ("pr_ab", "max(p_b/p_a, pr_crit)"),
+    ("pr_ba", "max(p_a/p_b, pr_crit)"),
     (
         "psi",
-        "noEvent(if a.p >= b.p then pr_ab^(2/gamma) - pr_ab^((gamma + 1)/gamma) \
+        "noEvent(if p_a >= p_b then pr_ab^(2/gamma) - pr_ab^((gamma + 1)/gamma) \
          else -(pr_ba^(2/gamma) - pr_ba^((gamma + 1)/gamma)))",
     ),
     ("delta", "(gamma - 1)/gamma*dp_small/p_up"),
@@ -299,7 +301,9 @@ fn orifice_decl() -> ComponentDecl {
          through zero. The upstream temperature is blended with a C1 smoothstep over \
          |dp| < dp_small so the flow stays C1 at dp = 0 when the two sides have different \
          temperatures. The direction switch itself is `noEvent` (the flow is C1 across it). \
-         Isenthalpic: enthalpy and fuel-air ratio pass through unchanged. No kinetic energy \
+         Pressures are floored at 1 Pa and temperatures at 1 K inside the flow function, so it \
+         stays finite at poor Newton guesses (e.g. port enthalpies still 0); this changes \
+         nothing physical. Isenthalpic: enthalpy and fuel-air ratio pass through unchanged. No kinetic energy \
          at the ports (static = stagnation).",
     )
     .port(gas_port("a", "port a (m_flow > 0 from a to b)"))

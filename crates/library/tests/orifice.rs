@@ -143,3 +143,33 @@ fn enthalpy_and_composition_pass_through() {
     assert_eq!(m.eval(e, &v, 0.0), 0.0);
     m.equation("b.far_outflow = inStream(a.far_outflow)");
 }
+
+#[test]
+fn finite_at_poor_guesses() {
+    let mut m = orifice(&[]);
+    let res = m.equation("m_flow =");
+    let syms: Vec<_> = ["o.a.p", "o.b.p", "inStream(o.a.h_outflow)"]
+        .iter()
+        .map(|n| m.sym(n))
+        .collect();
+    let ders: Vec<_> = syms
+        .iter()
+        .map(|&s| m.arena.diff(res, s).unwrap())
+        .collect();
+    for (pa, pb, ta, tb) in [
+        (0.0, 0.0, 0.0, 0.0),
+        (1e5, 0.0, 0.0, 300.0),
+        (0.0, 1e5, 300.0, 0.0),
+        (1e5, 1e5, 0.0, 0.0),
+        (-1e3, 1e5, -5.0, 300.0),
+    ] {
+        let s = state(pa, pb, ta, tb);
+        assert!(m.eval(res, &s, 0.0).is_finite(), "({pa}, {pb}, {ta}, {tb})");
+        for &d in &ders {
+            assert!(
+                m.eval(d, &s, 0.0).is_finite(),
+                "derivative at ({pa}, {pb}, {ta}, {tb})"
+            );
+        }
+    }
+}
