@@ -53,6 +53,15 @@ fn check_balanced(c: &Arc<dyn Component>, over: &[(&str, P)]) {
             .unwrap_or_else(|| panic!("{name}: undeclared port {port}"));
         assert!(p.domain.variables().iter().any(|v| v.name == var));
     }
+    // Every local variable is documented (so `start:`/`fixed:` in RON can name it).
+    for (path, attrs, _) in &m.vars {
+        let local = path.strip_prefix("x.").unwrap();
+        assert!(
+            c.decl().variables.iter().any(|v| v.name == local),
+            "{name}: variable {local} undocumented"
+        );
+        assert!(!attrs.doc.is_empty(), "{name}: variable {local} has no doc");
+    }
     // Every declared port is used by an equation.
     for p in &c.decl().ports {
         let prefix = format!("x.{}.", p.name);
@@ -467,4 +476,28 @@ fn plenum_flag_accepts_real_zero_one() {
     let c = comp("GasPlenum");
     assert!(build(&c, "v", &[("isothermal", P::R(1.0))]).is_ok());
     assert!(build(&c, "v", &[("isothermal", P::R(0.5))]).is_err());
+}
+
+#[test]
+fn plenum_mixes_fuel_air_ratio() {
+    let m = build(&comp("GasPlenum"), "v", &[("V", P::R(1.0))]).unwrap();
+    let e = m.equation("der(m*far)");
+    let (p, t, r) = (1e5, 300.0, 287.05);
+    let mass = p / (r * t);
+    // Inflow of 0.1 kg/s at far 0.02 into gas at far 0.01, outflow 0.1 kg/s: d(far)/dt =
+    // 0.1*(0.02 - 0.01)/m when the mass is constant.
+    let dfar = 0.1 * (0.02 - 0.01) / mass;
+    let v = vals(&[
+        ("v.p", p),
+        ("v.T", t),
+        ("v.far", 0.01),
+        ("der(v.p)", 0.0),
+        ("der(v.T)", 0.0),
+        ("der(v.far)", dfar),
+        ("v.inlet.m_flow", 0.1),
+        ("v.outlet.m_flow", -0.1),
+        ("inStream(v.inlet.far_outflow)", 0.02),
+        ("inStream(v.outlet.far_outflow)", 0.5),
+    ]);
+    assert!(m.eval(e, &v, 0.0).abs() < 1e-15);
 }
