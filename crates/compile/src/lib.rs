@@ -16,12 +16,14 @@ pub mod codegen;
 mod connect;
 mod error;
 mod flat;
+pub mod instantiate;
 
 pub use analyze::{Access, Dae, DaeEquation};
 pub use codegen::{CompileStats, CompiledModel, Workspaces, BANK_P, BANK_Y, BANK_YP};
 pub use connect::MIXING_EPS;
 pub use error::{Anchor, CompileError, EqRef};
 pub use flat::{FlatEquation, FlatModel, Flattener, InstanceInfo, PortInfo, Role, SymInfo};
+pub use instantiate::{instantiate, ModelInfo, SpanIndex};
 
 use std::time::Instant;
 

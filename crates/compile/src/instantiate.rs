@@ -1,0 +1,1061 @@
+//! Instantiation: from a loaded netlist to a [`FlatModel`], with every problem reported as a
+//! [`Diagnostic`] pointing at the netlist (file, path, line:col, hint).
+//!
+//! Model parameters are evaluated in file order (an expression may use earlier parameters of the
+//! same file); a subsystem instance's `params` override its file's parameters and are evaluated
+//! in the including file. Component parameters may be numbers or expressions of the model
+//! parameters. `--set PATH=VALUE` overrides apply by full netlist path (`R` for a root model
+//! parameter, `stage1.R` for a subsystem's, `R1.R` for a component's).
+
+use std::collections::HashMap;
+
+use rustc_hash::FxHashMap;
+use t2t_domain::{
+    Component, ComponentDecl, Domain, MediumSpec, ParamDecl, ParamDefault, ParamKind, ParamValue,
+    PortDecl, Registry, StateSelect, TextComponent, VarAttrs, VarOverrides,
+};
+use t2t_expr::parse::{self, Resolver};
+use t2t_expr::{Arena, ExprId, SymId};
+use t2t_netlist::{self as nl, codes, Code, Diagnostic, FileIdx, Netlist, Span, Value, ValueKind};
+
+use crate::error::{Anchor, CompileError};
+use crate::flat::{FlatModel, Flattener, Role};
+
+/// Diagnostic codes of the compiler (the netlist uses E00xx-E04xx).
+pub mod compile_codes {
+    use t2t_netlist::Code;
+    /// Unknown component type.
+    pub const UNKNOWN_TYPE: Code = Code::new("E0501", "unknown-type");
+    /// Unknown parameter of a component type.
+    pub const UNKNOWN_PARAM: Code = Code::new("E0502", "unknown-parameter");
+    /// Wrong parameter type or value.
+    pub const BAD_PARAM: Code = Code::new("E0503", "bad-parameter");
+    /// Required parameter missing.
+    pub const MISSING_PARAM: Code = Code::new("E0504", "missing-parameter");
+    /// Parameter outside its valid range.
+    pub const PARAM_RANGE: Code = Code::new("E0505", "parameter-out-of-range");
+    /// A component failed to build (bad equation text...).
+    pub const BUILD: Code = Code::new("E0506", "component-error");
+    /// Unknown port in a connection.
+    pub const UNKNOWN_PORT: Code = Code::new("E0601", "unknown-port");
+    /// Domain mismatch.
+    pub const DOMAIN_MISMATCH: Code = Code::new("E0602", "domain-mismatch");
+    /// Medium mismatch.
+    pub const MEDIUM_MISMATCH: Code = Code::new("E0603", "medium-mismatch");
+    /// Signal input driven twice or not at all, or unconnected.
+    pub const SIGNAL: Code = Code::new("E0604", "signal-connection");
+    /// Port connected twice in one set.
+    pub const DUPLICATE_PORT: Code = Code::new("E0605", "port-connected-twice");
+    /// Over-determined system.
+    pub const OVER_DETERMINED: Code = Code::new("E0701", "over-determined");
+    /// Under-determined system.
+    pub const UNDER_DETERMINED: Code = Code::new("E0702", "under-determined");
+    /// Index reduction failed.
+    pub const INDEX: Code = Code::new("E0703", "index-reduction");
+    /// Inconsistent initial conditions.
+    pub const INIT: Code = Code::new("E0704", "initialization");
+    /// Bad --set override.
+    pub const OVERRIDE: Code = Code::new("E0801", "bad-override");
+    /// Internal error.
+    pub const INTERNAL: Code = Code::new("E0999", "internal-error");
+}
+
+use compile_codes as cc;
+
+/// Where things are in the source, to turn later [`CompileError`]s into diagnostics.
+#[derive(Debug, Default, Clone)]
+pub struct SpanIndex {
+    components: FxHashMap<String, Span>,
+    params: FxHashMap<(String, String), Span>,
+    ports: FxHashMap<String, Span>,
+    equations: FxHashMap<(String, u32), Span>,
+    model_params: FxHashMap<String, Span>,
+    root: Option<Span>,
+}
+
+impl SpanIndex {
+    fn span(&self, a: &Anchor) -> Option<Span> {
+        match a {
+            Anchor::Component(p) => self.components.get(p).copied(),
+            Anchor::Param(p, n) => self
+                .params
+                .get(&(p.clone(), n.clone()))
+                .or_else(|| self.components.get(p))
+                .copied(),
+            Anchor::Port(p) => self.ports.get(p).copied().or_else(|| {
+                let comp = p.rsplit_once('.').map_or(p.as_str(), |x| x.0);
+                self.components.get(comp).copied()
+            }),
+            Anchor::Equation(p, t) => self
+                .equations
+                .get(&(p.clone(), *t))
+                .or_else(|| self.components.get(p))
+                .copied(),
+            Anchor::ModelParam(n) => self.model_params.get(n).copied(),
+            Anchor::None => None,
+        }
+    }
+
+    /// A diagnostic for a compile error, pointing at the best known source position.
+    pub fn diagnostic(&self, e: &CompileError) -> Diagnostic {
+        use CompileError as E;
+        let code = match e {
+            E::UnknownType { .. } => cc::UNKNOWN_TYPE,
+            E::UnknownParam { .. } => cc::UNKNOWN_PARAM,
+            E::BadParam { .. } | E::ModelParam { .. } => cc::BAD_PARAM,
+            E::MissingParam { .. } => cc::MISSING_PARAM,
+            E::Build { .. } | E::Equation { .. } => cc::BUILD,
+            E::UnknownPort { .. } => cc::UNKNOWN_PORT,
+            E::DomainMismatch { .. } => cc::DOMAIN_MISMATCH,
+            E::MediumMismatch { .. } => cc::MEDIUM_MISMATCH,
+            E::MultipleDrivers { .. } | E::NoDriver { .. } | E::UnconnectedInput { .. } => {
+                cc::SIGNAL
+            }
+            E::DuplicatePort { .. } => cc::DUPLICATE_PORT,
+            E::OverDetermined { .. } => cc::OVER_DETERMINED,
+            E::UnderDetermined { .. } => cc::UNDER_DETERMINED,
+            E::IndexReduction { .. } => cc::INDEX,
+            E::Initialization { .. } => cc::INIT,
+            E::Internal(_) => cc::INTERNAL,
+        };
+        let anchor = e.anchor();
+        let span = self.span(&anchor).or(self.root).unwrap_or_default();
+        let mut d = Diagnostic::error(code, e.to_string(), span).with_hint_opt(e.hint());
+        let path = match &anchor {
+            Anchor::Component(p)
+            | Anchor::Param(p, _)
+            | Anchor::Port(p)
+            | Anchor::Equation(p, _) => Some(p.clone()),
+            Anchor::ModelParam(n) => Some(n.clone()),
+            Anchor::None => None,
+        };
+        if let Some(p) = path {
+            d = d.with_path(p);
+        }
+        match e {
+            E::OverDetermined {
+                equations,
+                variables,
+                totals,
+            }
+            | E::UnderDetermined {
+                equations,
+                variables,
+                totals,
+            } => {
+                for eq in equations {
+                    let where_ = if eq.component.is_empty() {
+                        "connection".to_string()
+                    } else {
+                        eq.component.clone()
+                    };
+                    match self.span(&eq.anchor) {
+                        Some(s) if s != span => {
+                            d = d.with_label(s, format!("{} ({where_})", eq.text))
+                        }
+                        _ => d = d.with_note(format!("equation of {where_}: {}", eq.text)),
+                    }
+                }
+                d = d.with_note(format!("variables: {}", variables.join(", ")));
+                d = d.with_note(format!(
+                    "the whole model has {} equations for {} unknowns",
+                    totals.0, totals.1
+                ));
+            }
+            E::IndexReduction {
+                equations,
+                variables,
+                ..
+            }
+            | E::Initialization {
+                equations,
+                variables,
+                ..
+            } => {
+                for eq in equations {
+                    let where_ = if eq.component.is_empty() {
+                        "connection".to_string()
+                    } else {
+                        eq.component.clone()
+                    };
+                    d = d.with_note(format!("equation of {where_}: {}", eq.text));
+                }
+                if !variables.is_empty() {
+                    d = d.with_note(format!("variables: {}", variables.join(", ")));
+                }
+            }
+            _ => {}
+        }
+        d
+    }
+}
+
+/// Model-level information that later stages need.
+#[derive(Debug, Clone, Default)]
+pub struct ModelInfo {
+    /// Root experiment settings.
+    pub experiment: Option<nl::Experiment>,
+    /// Subsystem/component paths initialized in steady state (`""` = whole model).
+    pub steady_state: Vec<String>,
+    /// Graph of instances for `t2t graph`: (path, type or file, is subsystem).
+    pub instances: Vec<(String, String, bool)>,
+}
+
+struct Ctx<'a> {
+    net: &'a Netlist,
+    reg: &'a Registry,
+    set: &'a [(String, f64)],
+    used_set: Vec<bool>,
+    flat: Flattener,
+    diags: Vec<Diagnostic>,
+    index: SpanIndex,
+    info: ModelInfo,
+    /// Initial equations of model files: (prefix, equation).
+    initial: Vec<(String, nl::Equation)>,
+}
+
+/// Instantiates a loaded netlist with the component types of `reg` and parameter overrides
+/// `set`.
+///
+/// Returns the flat model (when no error was found), every diagnostic, the span index for later
+/// errors, and model-level information.
+pub fn instantiate(
+    net: &Netlist,
+    reg: &Registry,
+    set: &[(String, f64)],
+) -> (Option<FlatModel>, Vec<Diagnostic>, SpanIndex, ModelInfo) {
+    let mut ctx = Ctx {
+        net,
+        reg,
+        set,
+        used_set: vec![false; set.len()],
+        flat: Flattener::new(),
+        diags: Vec::new(),
+        index: SpanIndex::default(),
+        info: ModelInfo::default(),
+        initial: Vec::new(),
+    };
+    let root = net.root_file();
+    ctx.index.root = Some(root.span);
+    ctx.info.experiment = root.experiment.clone();
+    ctx.info.steady_state = root.steady_state.iter().map(|s| s.value.clone()).collect();
+    ctx.file(net.root, "", &HashMap::new());
+    for (i, used) in ctx.used_set.iter().enumerate() {
+        if !used {
+            let (path, _) = &ctx.set[i];
+            let known = ctx.known_paths();
+            let hint = nl::did_you_mean(path, known.iter().map(String::as_str))
+                .map(|s| format!("did you mean `{s}`?"))
+                .unwrap_or_else(|| "use the full netlist path of a parameter, e.g. `R1.R` or a model parameter name".into());
+            ctx.diags.push(
+                Diagnostic::error(
+                    cc::OVERRIDE,
+                    format!("--set {path}: no parameter with this path"),
+                    root.span,
+                )
+                .with_hint(hint),
+            );
+        }
+    }
+    let initial = std::mem::take(&mut ctx.initial);
+    let Ctx {
+        flat,
+        mut diags,
+        index,
+        info,
+        ..
+    } = ctx;
+    if diags.iter().any(Diagnostic::is_error) {
+        return (None, diags, index, info);
+    }
+    match flat.finish() {
+        Ok(mut m) => {
+            add_initial_equations(&mut m, &initial, net, &mut diags);
+            if diags.iter().any(Diagnostic::is_error) {
+                (None, diags, index, info)
+            } else {
+                (Some(m), diags, index, info)
+            }
+        }
+        Err(errors) => {
+            diags.extend(errors.iter().map(|e| index.diagnostic(e)));
+            (None, diags, index, info)
+        }
+    }
+}
+
+struct Names<'a> {
+    vars: &'a FxHashMap<String, SymId>,
+    prefix: &'a str,
+}
+
+impl Resolver for Names<'_> {
+    fn name(&mut self, arena: &mut Arena, path: &str) -> Result<ExprId, String> {
+        let full = format!("{}{}", self.prefix, path);
+        match self.vars.get(&full) {
+            Some(&s) => Ok(arena.sym(s)),
+            None => {
+                let hint = nl::did_you_mean(&full, self.vars.keys().map(String::as_str));
+                Err(match hint {
+                    Some(h) => format!("unknown variable `{full}`; did you mean `{h}`?"),
+                    None => format!("unknown variable `{full}`"),
+                })
+            }
+        }
+    }
+    fn der(&mut self, _arena: &mut Arena, _s: SymId) -> Result<ExprId, String> {
+        Err(
+            "der() is not allowed in model-level initial equations; write them on the component"
+                .into(),
+        )
+    }
+}
+
+fn add_initial_equations(
+    m: &mut FlatModel,
+    eqs: &[(String, nl::Equation)],
+    net: &Netlist,
+    diags: &mut Vec<Diagnostic>,
+) {
+    if eqs.is_empty() {
+        return;
+    }
+    let vars: FxHashMap<String, SymId> = m
+        .syms
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !matches!(s.role, Role::Derivative { .. }))
+        .map(|(i, s)| (s.name.clone(), SymId(i as u32)))
+        .collect();
+    for (prefix, eq) in eqs {
+        let res = parse::parse_equation(&eq.text).and_then(|ast| {
+            let mut r = Names {
+                vars: &vars,
+                prefix,
+            };
+            let l = parse::lower(&mut m.arena, &ast.lhs, &mut r)?;
+            let rr = parse::lower(&mut m.arena, &ast.rhs, &mut r)?;
+            Ok(m.arena.sub(l, rr))
+        });
+        match res {
+            Ok(r) => m.initial_equations.push(crate::flat::FlatEquation {
+                residual: r,
+                origin: t2t_domain::EqOrigin {
+                    component: prefix.trim_end_matches('.').to_string(),
+                    text: eq.text.clone(),
+                    tag: None,
+                },
+            }),
+            Err(e) => {
+                let span = eq.span.range_within_string(
+                    &net.sources,
+                    e.span.start,
+                    e.span.end.max(e.span.start + 1),
+                );
+                diags.push(Diagnostic::error(
+                    codes::BAD_EQUATION,
+                    format!("initial equation `{}`: {}", eq.text, e.message),
+                    span,
+                ));
+            }
+        }
+    }
+}
+
+fn value_kind_name(v: &Value) -> &'static str {
+    match v.kind {
+        ValueKind::Number(_) => "number",
+        ValueKind::Bool(_) => "bool",
+        ValueKind::Str(_) => "string",
+        ValueKind::List(_) => "list",
+    }
+}
+
+impl Ctx<'_> {
+    fn known_paths(&self) -> Vec<String> {
+        self.flat
+            .model()
+            .syms
+            .iter()
+            .filter(|s| matches!(s.role, Role::Parameter { .. }))
+            .map(|s| s.name.clone())
+            .chain(self.index.model_params.keys().cloned())
+            .collect()
+    }
+
+    fn override_for(&mut self, path: &str) -> Option<f64> {
+        let i = self.set.iter().position(|(p, _)| p == path)?;
+        self.used_set[i] = true;
+        Some(self.set[i].1)
+    }
+
+    /// Evaluates a number or an expression string in the scope of `env`.
+    fn eval_value(&self, v: &Value, env: &HashMap<String, f64>) -> Result<f64, (Span, String)> {
+        match &v.kind {
+            ValueKind::Number(x) => Ok(*x),
+            ValueKind::Bool(b) => Ok(f64::from(u8::from(*b))),
+            ValueKind::Str(text) => eval_text(text, env).map_err(|(s, e, m)| {
+                (
+                    v.span
+                        .range_within_string(&self.net.sources, s, e.max(s + 1)),
+                    m,
+                )
+            }),
+            ValueKind::List(_) => Err((
+                v.span,
+                "expected a number or an expression, found a list".into(),
+            )),
+        }
+    }
+
+    fn file(
+        &mut self,
+        idx: FileIdx,
+        prefix: &str,
+        overrides: &HashMap<String, f64>,
+    ) -> FxHashMap<String, String> {
+        let net = self.net;
+        let Some(file) = net.file(idx) else {
+            return FxHashMap::default();
+        };
+        // Model parameters.
+        let mut env: HashMap<String, f64> = HashMap::new();
+        for p in &file.parameters {
+            let path = format!("{prefix}{}", p.name.value);
+            self.index.model_params.insert(path.clone(), p.name.span);
+            let value = if let Some(v) = self.override_for(&path) {
+                v
+            } else if let Some(&v) = overrides.get(&p.name.value) {
+                v
+            } else {
+                match self.eval_value(&p.value, &env) {
+                    Ok(v) => v,
+                    Err((span, m)) => {
+                        self.diags.push(
+                            Diagnostic::error(
+                                cc::BAD_PARAM,
+                                format!("model parameter `{}`: {m}", p.name.value),
+                                span,
+                            )
+                            .with_path(path.clone()),
+                        );
+                        continue;
+                    }
+                }
+            };
+            env.insert(p.name.value.clone(), value);
+        }
+        // User-defined types of this file.
+        let mut local_types: HashMap<String, TextComponent> = HashMap::new();
+        for ut in &file.types {
+            let tc = self.user_type(ut, prefix);
+            local_types.insert(ut.name.value.clone(), tc);
+        }
+        // Components.
+        let mut exposed: FxHashMap<String, FxHashMap<String, String>> = FxHashMap::default();
+        for c in &file.components {
+            let path = format!("{prefix}{}", c.name.value);
+            self.index.components.insert(path.clone(), c.name.span);
+            match &c.kind {
+                Some(nl::ComponentKind::File {
+                    file: Some(sub),
+                    path: fpath,
+                }) => {
+                    let mut sub_over = HashMap::new();
+                    for b in &c.params {
+                        match self.eval_value(&b.value, &env) {
+                            Ok(v) => {
+                                sub_over.insert(b.name.value.clone(), v);
+                            }
+                            Err((span, m)) => self.diags.push(
+                                Diagnostic::error(
+                                    cc::BAD_PARAM,
+                                    format!("parameter `{}` of `{path}`: {m}", b.name.value),
+                                    span,
+                                )
+                                .with_path(path.clone()),
+                            ),
+                        }
+                    }
+                    self.info
+                        .instances
+                        .push((path.clone(), fpath.value.clone(), true));
+                    let ports = self.file(*sub, &format!("{path}."), &sub_over);
+                    exposed.insert(c.name.value.clone(), ports);
+                }
+                Some(nl::ComponentKind::File { file: None, .. }) | None => {}
+                Some(nl::ComponentKind::Type(t)) => {
+                    self.info
+                        .instances
+                        .push((path.clone(), t.value.clone(), false));
+                    let comp: std::sync::Arc<dyn Component> = match local_types.get(&t.value) {
+                        Some(tc) => std::sync::Arc::new(tc.clone()),
+                        None => match self.reg.get(&t.value) {
+                            Some(c) => c.clone(),
+                            None => {
+                                let names: Vec<&str> = self
+                                    .reg
+                                    .names()
+                                    .chain(local_types.keys().map(String::as_str))
+                                    .collect();
+                                let hint = nl::did_you_mean(&t.value, names.iter().copied())
+                                    .map(|s| {
+                                        format!("did you mean `{s}`? `t2t list` shows every type")
+                                    })
+                                    .unwrap_or_else(|| {
+                                        "`t2t list` shows every component type".into()
+                                    });
+                                self.diags.push(
+                                    Diagnostic::error(
+                                        cc::UNKNOWN_TYPE,
+                                        format!("unknown component type `{}`", t.value),
+                                        t.span,
+                                    )
+                                    .with_path(path.clone())
+                                    .with_hint(hint),
+                                );
+                                continue;
+                            }
+                        },
+                    };
+                    self.instance(c, &path, comp.as_ref(), &env);
+                }
+            }
+        }
+        // Connections.
+        for conn in &file.connections {
+            let mut ports = Vec::new();
+            for p in &conn.paths {
+                let full = self.resolve_port(&p.text, prefix, &exposed);
+                self.index.ports.entry(full.clone()).or_insert(p.span);
+                ports.push(full);
+            }
+            self.flat.connect(ports);
+        }
+        for e in &file.initial_equations {
+            self.initial.push((prefix.to_string(), e.clone()));
+        }
+        // Ports this file exposes, as full paths.
+        let mut out = FxHashMap::default();
+        for pa in &file.ports {
+            let full = self.resolve_port(&pa.target.text, prefix, &exposed);
+            out.insert(pa.name.value.clone(), full);
+        }
+        out
+    }
+
+    fn resolve_port(
+        &self,
+        text: &str,
+        prefix: &str,
+        exposed: &FxHashMap<String, FxHashMap<String, String>>,
+    ) -> String {
+        if let Some((head, rest)) = text.split_once('.') {
+            if let Some(ports) = exposed.get(head) {
+                if let Some(full) = ports.get(rest) {
+                    return full.clone();
+                }
+            }
+        }
+        format!("{prefix}{text}")
+    }
+
+    fn user_type(&mut self, ut: &nl::UserType, prefix: &str) -> TextComponent {
+        let doc = ut.doc.as_ref().map_or_else(
+            || format!("user-defined type {}", ut.name.value),
+            |d| d.value.clone(),
+        );
+        let mut decl = ComponentDecl::new(&ut.name.value, "user", &doc);
+        for p in &ut.ports {
+            let domain = p
+                .domain
+                .as_ref()
+                .and_then(|d| Domain::from_keyword(d.value.as_str()))
+                .unwrap_or(Domain::SignalIn);
+            let mut pd = PortDecl::new(
+                &p.name.value,
+                domain,
+                p.doc.as_ref().map_or("", |d| d.value.as_str()),
+            );
+            if let Some(m) = &p.medium {
+                pd.medium = MediumSpec::Fixed(m.value.clone());
+            }
+            decl.ports.push(pd);
+        }
+        for p in &ut.parameters {
+            let default = p.default.as_ref().and_then(Value::as_number);
+            let unit = p.unit.as_ref().map_or("", |u| u.value.as_str());
+            let mut pd = match default {
+                Some(v) => ParamDecl::real(
+                    &p.name.value,
+                    unit,
+                    v,
+                    p.doc.as_ref().map_or("", |d| d.value.as_str()),
+                ),
+                None => ParamDecl::required(
+                    &p.name.value,
+                    unit,
+                    p.doc.as_ref().map_or("", |d| d.value.as_str()),
+                ),
+            };
+            pd.min = p.min.as_ref().and_then(Value::as_number);
+            pd.max = p.max.as_ref().and_then(Value::as_number);
+            decl.params.push(pd);
+        }
+        let mut variables = Vec::new();
+        for v in &ut.variables {
+            let mut a = VarAttrs::new(v.unit.as_ref().map_or("", |u| u.value.as_str()));
+            a.start = v.start.as_ref().and_then(Value::as_number);
+            a.fixed = v.fixed.as_ref().is_some_and(|f| f.value);
+            a.nominal = v.nominal.as_ref().and_then(Value::as_number);
+            a.min = v.min.as_ref().and_then(Value::as_number);
+            a.max = v.max.as_ref().and_then(Value::as_number);
+            a.state_select = v
+                .state_select
+                .as_ref()
+                .map_or(StateSelect::Default, |s| state_select(s.value));
+            decl = decl.var(
+                &v.name.value,
+                &a.unit,
+                v.doc.as_ref().map_or("", |d| d.value.as_str()),
+            );
+            variables.push((v.name.value.clone(), a));
+        }
+        decl.equations = ut.equations.iter().map(|e| e.text.clone()).collect();
+        let _ = prefix;
+        TextComponent {
+            decl,
+            variables,
+            equations: ut.equations.iter().map(|e| e.text.clone()).collect(),
+            initial_equations: ut
+                .initial_equations
+                .iter()
+                .map(|e| e.text.clone())
+                .collect(),
+        }
+    }
+
+    fn instance(
+        &mut self,
+        c: &nl::Component,
+        path: &str,
+        comp: &dyn Component,
+        env: &HashMap<String, f64>,
+    ) {
+        let decl = comp.decl();
+        let mut ok = true;
+        // Unknown parameters.
+        for b in &c.params {
+            self.index
+                .params
+                .insert((path.to_string(), b.name.value.clone()), b.value.span);
+            if decl.find_param(&b.name.value).is_none() {
+                let names: Vec<&str> = decl.params.iter().map(|p| p.name.as_str()).collect();
+                let hint = match nl::did_you_mean(&b.name.value, names.iter().copied()) {
+                    Some(s) => format!(
+                        "did you mean `{s}`? `t2t info {}` lists the parameters",
+                        decl.name
+                    ),
+                    None if names.is_empty() => format!("{} has no parameters", decl.name),
+                    None => format!("{} has parameters: {}", decl.name, names.join(", ")),
+                };
+                self.diags.push(
+                    Diagnostic::error(
+                        cc::UNKNOWN_PARAM,
+                        format!(
+                            "component `{path}` ({}) has no parameter `{}`",
+                            decl.name, b.name.value
+                        ),
+                        b.name.span,
+                    )
+                    .with_path(path.to_string())
+                    .with_hint(hint),
+                );
+                ok = false;
+            }
+        }
+        let mut values = Vec::with_capacity(decl.params.len());
+        for p in &decl.params {
+            let given = c.params.iter().find(|b| b.name.value == p.name);
+            let full = format!("{path}.{}", p.name);
+            match self.param_value(p, given, &full, env, c.name.span) {
+                Some(v) => values.push(v),
+                None => ok = false,
+            }
+        }
+        // Variable overrides.
+        let mut ov = VarOverrides::default();
+        for b in &c.start {
+            match self.eval_value(&b.value, env) {
+                Ok(v) => {
+                    ov.start.insert(b.name.value.clone(), v);
+                }
+                Err((span, m)) => {
+                    self.diags.push(Diagnostic::error(
+                        cc::BAD_PARAM,
+                        format!("start value of `{path}.{}`: {m}", b.name.value),
+                        span,
+                    ));
+                    ok = false;
+                }
+            }
+        }
+        ov.fixed = c.fixed.iter().map(|f| f.value.clone()).collect();
+        for (n, s) in &c.state_select {
+            ov.state_select
+                .insert(n.value.clone(), state_select(s.value));
+        }
+        if !ok {
+            return;
+        }
+        if let Err(e) = self.flat.add_instance(path, comp, &values, &ov) {
+            let span = match &e {
+                t2t_domain::BuildError::Equation {
+                    tag: Some(t),
+                    error,
+                    ..
+                } => self.equation_span(c, *t as usize).map(|s| {
+                    s.range_within_string(
+                        &self.net.sources,
+                        error.span.start,
+                        error.span.end.max(error.span.start + 1),
+                    )
+                }),
+                t2t_domain::BuildError::InvalidParam { name, .. }
+                | t2t_domain::BuildError::ParamKind { name, .. } => c
+                    .params
+                    .iter()
+                    .find(|b| &b.name.value == name)
+                    .map(|b| b.value.span),
+                _ => None,
+            }
+            .unwrap_or(c.name.span);
+            self.diags.push(
+                Diagnostic::error(
+                    cc::BUILD,
+                    format!("component `{path}` ({}): {e}", decl.name),
+                    span,
+                )
+                .with_path(path.to_string()),
+            );
+            return;
+        }
+        // Remember equation spans of user types for later structural diagnostics.
+        if let Some(nl::ComponentKind::Type(t)) = &c.kind {
+            let spans: Vec<Span> = self
+                .find_user_type(&t.value, c)
+                .map(|ut| {
+                    ut.equations
+                        .iter()
+                        .chain(&ut.initial_equations)
+                        .map(|e| e.span)
+                        .collect()
+                })
+                .unwrap_or_default();
+            for (i, s) in spans.into_iter().enumerate() {
+                self.index.equations.insert((path.to_string(), i as u32), s);
+            }
+        }
+        // Unknown start/fixed names are a mistake worth reporting.
+        let known: Vec<String> = self
+            .flat
+            .model()
+            .syms
+            .iter()
+            .filter(|s| s.name.starts_with(&format!("{path}.")))
+            .map(|s| s.name[path.len() + 1..].to_string())
+            .collect();
+        for b in &c.start {
+            if !known.iter().any(|k| k == &b.name.value) {
+                let hint = nl::did_you_mean(&b.name.value, known.iter().map(String::as_str))
+                    .map(|s| format!("did you mean `{s}`?"));
+                self.diags.push(
+                    Diagnostic::error(
+                        cc::BAD_PARAM,
+                        format!(
+                            "`{path}` has no variable `{}` to give a start value",
+                            b.name.value
+                        ),
+                        b.name.span,
+                    )
+                    .with_path(path.to_string())
+                    .with_hint_opt(hint),
+                );
+            }
+        }
+    }
+
+    fn find_user_type(&self, name: &str, c: &nl::Component) -> Option<&nl::UserType> {
+        let file = self
+            .net
+            .files
+            .iter()
+            .find(|f| f.components.iter().any(|x| std::ptr::eq(x, c)))?;
+        file.types.iter().find(|t| t.name.value == name)
+    }
+
+    fn equation_span(&self, c: &nl::Component, tag: usize) -> Option<Span> {
+        let nl::ComponentKind::Type(t) = c.kind.as_ref()? else {
+            return None;
+        };
+        let ut = self.find_user_type(&t.value, c)?;
+        ut.equations
+            .iter()
+            .chain(&ut.initial_equations)
+            .nth(tag)
+            .map(|e| e.span)
+    }
+
+    fn param_value(
+        &mut self,
+        p: &ParamDecl,
+        given: Option<&nl::Binding>,
+        full: &str,
+        env: &HashMap<String, f64>,
+        comp_span: Span,
+    ) -> Option<ParamValue> {
+        let bad = |ctx: &mut Self, span: Span, code: Code, msg: String| {
+            ctx.diags.push(
+                Diagnostic::error(code, format!("parameter `{full}`: {msg}"), span)
+                    .with_path(full.to_string()),
+            );
+        };
+        let over = self.override_for(full);
+        match p.kind {
+            ParamKind::Real | ParamKind::Integer => {
+                let value = if let Some(v) = over {
+                    v
+                } else if let Some(b) = given {
+                    match self.eval_value(&b.value, env) {
+                        Ok(v) => v,
+                        Err((span, m)) => {
+                            bad(self, span, cc::BAD_PARAM, m);
+                            return None;
+                        }
+                    }
+                } else {
+                    match &p.default {
+                        ParamDefault::Number(v) => *v,
+                        _ => {
+                            let d = Diagnostic::error(
+                                cc::MISSING_PARAM,
+                                format!(
+                                    "component `{}` needs parameter `{}`",
+                                    full.rsplit_once('.').map_or(full, |x| x.0),
+                                    p.name
+                                ),
+                                comp_span,
+                            )
+                            .with_path(full.to_string())
+                            .with_hint(format!(
+                                "add `\"{}\": <value>` ({}) to params",
+                                p.name,
+                                if p.unit.is_empty() {
+                                    "dimensionless".to_string()
+                                } else {
+                                    p.unit.clone()
+                                }
+                            ));
+                            self.diags.push(d);
+                            return None;
+                        }
+                    }
+                };
+                let span = given.map_or(comp_span, |b| b.value.span);
+                if !value.is_finite() {
+                    bad(
+                        self,
+                        span,
+                        cc::PARAM_RANGE,
+                        format!("value {value} is not finite"),
+                    );
+                    return None;
+                }
+                let below = p.min.is_some_and(|m| {
+                    if m == f64::MIN_POSITIVE {
+                        value <= 0.0
+                    } else {
+                        value < m
+                    }
+                });
+                let above = p.max.is_some_and(|m| value > m);
+                if below || above {
+                    let range = match (p.min, p.max) {
+                        (Some(a), None) if a == f64::MIN_POSITIVE => "> 0".to_string(),
+                        (Some(a), None) => format!(">= {a}"),
+                        (None, Some(b)) => format!("<= {b}"),
+                        (Some(a), Some(b)) => format!("in [{a}, {b}]"),
+                        _ => String::new(),
+                    };
+                    self.diags.push(
+                        Diagnostic::error(
+                            cc::PARAM_RANGE,
+                            format!(
+                                "parameter `{full}` = {value} is out of range: must be {range}"
+                            ),
+                            span,
+                        )
+                        .with_path(full.to_string())
+                        .with_hint(format!("{} [{}]", p.doc, p.unit)),
+                    );
+                    return None;
+                }
+                if p.kind == ParamKind::Integer {
+                    if value.fract() != 0.0 || value.abs() > 1e15 {
+                        bad(
+                            self,
+                            span,
+                            cc::BAD_PARAM,
+                            format!("expected an integer, found {value}"),
+                        );
+                        return None;
+                    }
+                    return Some(ParamValue::Integer(value as i64));
+                }
+                let expr = self.flat.add_parameter(full, value, &p.unit);
+                Some(ParamValue::Real { value, expr })
+            }
+            ParamKind::Text => match given {
+                Some(b) => match &b.value.kind {
+                    ValueKind::Str(s) => Some(ParamValue::Text(s.clone())),
+                    _ => {
+                        bad(
+                            self,
+                            b.value.span,
+                            cc::BAD_PARAM,
+                            format!("expected a string, found a {}", value_kind_name(&b.value)),
+                        );
+                        None
+                    }
+                },
+                None => match &p.default {
+                    ParamDefault::Text(t) => Some(ParamValue::Text(t.clone())),
+                    _ => {
+                        bad(self, comp_span, cc::MISSING_PARAM, "required".into());
+                        None
+                    }
+                },
+            },
+            ParamKind::List => match given {
+                Some(b) => match list_of_numbers(&b.value) {
+                    Some(v) => Some(ParamValue::List(v)),
+                    None => {
+                        bad(
+                            self,
+                            b.value.span,
+                            cc::BAD_PARAM,
+                            format!(
+                                "expected a list of numbers, found a {}",
+                                value_kind_name(&b.value)
+                            ),
+                        );
+                        None
+                    }
+                },
+                None => match &p.default {
+                    ParamDefault::List(v) => Some(ParamValue::List(v.clone())),
+                    _ => {
+                        bad(
+                            self,
+                            comp_span,
+                            cc::MISSING_PARAM,
+                            "required (a list of numbers)".into(),
+                        );
+                        None
+                    }
+                },
+            },
+            ParamKind::Matrix => match given {
+                Some(b) => {
+                    let rows = match &b.value.kind {
+                        ValueKind::List(items) => items
+                            .iter()
+                            .map(list_of_numbers)
+                            .collect::<Option<Vec<_>>>(),
+                        _ => None,
+                    };
+                    match rows {
+                        Some(r) if r.windows(2).all(|w| w[0].len() == w[1].len()) => {
+                            Some(ParamValue::Matrix(r))
+                        }
+                        _ => {
+                            bad(
+                                self,
+                                b.value.span,
+                                cc::BAD_PARAM,
+                                "expected a list of equally long lists of numbers".into(),
+                            );
+                            None
+                        }
+                    }
+                }
+                None => match &p.default {
+                    ParamDefault::Matrix(v) => Some(ParamValue::Matrix(v.clone())),
+                    _ => {
+                        bad(
+                            self,
+                            comp_span,
+                            cc::MISSING_PARAM,
+                            "required (a matrix)".into(),
+                        );
+                        None
+                    }
+                },
+            },
+        }
+    }
+}
+
+fn list_of_numbers(v: &Value) -> Option<Vec<f64>> {
+    match &v.kind {
+        ValueKind::List(items) => items.iter().map(Value::as_number).collect(),
+        _ => None,
+    }
+}
+
+fn state_select(s: nl::StateSelect) -> StateSelect {
+    match s {
+        nl::StateSelect::Always => StateSelect::Always,
+        nl::StateSelect::Prefer => StateSelect::Prefer,
+        nl::StateSelect::Default => StateSelect::Default,
+        nl::StateSelect::Avoid => StateSelect::Avoid,
+        nl::StateSelect::Never => StateSelect::Never,
+    }
+}
+
+struct Env<'a>(&'a HashMap<String, f64>);
+
+impl Resolver for Env<'_> {
+    fn name(&mut self, arena: &mut Arena, path: &str) -> Result<ExprId, String> {
+        match self.0.get(path) {
+            Some(&v) => Ok(arena.constant(v)),
+            None => {
+                let hint = nl::did_you_mean(path, self.0.keys().map(String::as_str));
+                Err(match hint {
+                    Some(h) => format!("unknown parameter `{path}`; did you mean `{h}`?"),
+                    None if self.0.is_empty() => {
+                        format!("unknown parameter `{path}` (the model declares no parameters)")
+                    }
+                    None => format!("unknown parameter `{path}`"),
+                })
+            }
+        }
+    }
+    fn der(&mut self, _arena: &mut Arena, _s: SymId) -> Result<ExprId, String> {
+        Err("der() is not allowed in a parameter value".into())
+    }
+}
+
+/// Evaluates a parameter expression; errors carry the byte range within the text.
+fn eval_text(text: &str, env: &HashMap<String, f64>) -> Result<f64, (usize, usize, String)> {
+    let ast = parse::parse_expr(text).map_err(|e| (e.span.start, e.span.end, e.message))?;
+    let mut arena = Arena::new();
+    let e = parse::lower(&mut arena, &ast, &mut Env(env))
+        .map_err(|e| (e.span.start, e.span.end, e.message))?;
+    let v = arena.eval(e, &mut |_| f64::NAN, 0.0);
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err((0, text.len(), format!("`{text}` evaluates to {v}")))
+    }
+}
