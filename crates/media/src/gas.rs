@@ -34,10 +34,11 @@
 //!
 //! # Transport
 //!
-//! Viscosity: Sutherland's law in the USSA-76 form `μ = β T^1.5/(T + S)`, β = 1.458e-6 kg/(m·s·K^½),
-//! S = 110.4 K. Conductivity: USSA-76 `k = 2.64638e-3 T^1.5/(T + 245.4·10^(−12/T))` W/(m·K).
-//! Both are for air (U.S. Standard Atmosphere 1976, NOAA-S/T 76-1562, Eqs. 51 and 53) and are
-//! also used, as an approximation, for the lean combustion products.
+//! Species viscosity and conductivity from the NASA CEA fits `ln X = A ln T + B/T + C/T² + D`
+//! (CEA2 `trans.inp`), mixed with Wilke's rule (viscosity) and the Wassiljewa form with Wilke's
+//! Φ (conductivity), 200–5000 K. The air-only USSA-76 laws (Sutherland `μ = 1.458e-6 T^1.5/(T +
+//! 110.4)`, `k = 2.64638e-3 T^1.5/(T + 245.4·10^(−12/T))`; NOAA-S/T 76-1562 Eqs. 51 and 53) are
+//! available as [`sutherland_mu`] and [`ussa_k`].
 
 use std::sync::Arc;
 
@@ -410,6 +411,130 @@ impl Mix {
             (p[2] - s0, p[3])
         })
     }
+    /// Mole fractions.
+    fn mole_fractions<S: Scalar>(&self, far: S) -> [S; NSP] {
+        let w = self.weights(far);
+        let tot = w.iter().fold(S::cst(0.0), |a, &b| a + b);
+        let mut x = w;
+        for xi in x.iter_mut() {
+            *xi = *xi / tot;
+        }
+        x
+    }
+    /// Mixture viscosity (`conductivity = false`) or conductivity by Wilke's rule (Wilke 1950,
+    /// J. Chem. Phys. 18:517), with Wilke's Φ_ij for both (the Wassiljewa form with the
+    /// Mason–Saxena factor 1).
+    fn transport<S: Scalar>(&self, t: S, far: S, conductivity: bool) -> S {
+        let x = self.mole_fractions(far);
+        let mut ln_mu = [S::cst(0.0); NSP];
+        let mut mu = [S::cst(0.0); NSP];
+        for i in 0..NSP {
+            ln_mu[i] = species_ln_transport(&TRANS_MU[i], TRANS_TMID[i], t);
+            mu[i] = ln_mu[i].exp();
+        }
+        let mut out = S::cst(0.0);
+        for i in 0..NSP {
+            if x[i].re() == 0.0 && x[i].order() == 0 {
+                continue;
+            }
+            let mut den = S::cst(0.0);
+            for j in 0..NSP {
+                // Φ_ij = [1 + (μi/μj)^½ (Mj/Mi)^¼]² / sqrt(8 (1 + Mi/Mj))
+                let ratio = ((ln_mu[i] - ln_mu[j]) * 0.5).exp()
+                    * (MOLAR_MASS[j] / MOLAR_MASS[i]).powf(0.25);
+                let num = ratio + 1.0;
+                let phi = num * num / (8.0 * (1.0 + MOLAR_MASS[i] / MOLAR_MASS[j])).sqrt();
+                den = den + x[j] * phi;
+            }
+            let prop = if conductivity {
+                species_ln_transport(&TRANS_K[i], TRANS_TMID[i], t).exp() * 1e-4
+            } else {
+                mu[i] * 1e-7
+            };
+            out = out + x[i] * prop / den;
+        }
+        out
+    }
+}
+
+/// NASA CEA transport fits `ln X = A ln T + B/T + C/T² + D` (viscosity in µP, conductivity in
+/// µW/(cm·K)), low and high range, from CEA2 `trans.inp` (McBride & Gordon; species data of Bich
+/// et al. 1990, Boushehri et al. 1987, Svehla 1994, Sengers & Watson 1986) as transcribed in
+/// CFCFD-NG `lib/gas/species/*.lua`. The ranges join at [`TRANS_TMID`].
+const TRANS_MU: [[[f64; 4]; 2]; NSP] = [
+    [
+        [0.62526577, -31.779652, -1640.7983, 1.7454992],
+        [0.87395209, 561.52222, -173948.09, -0.39335958],
+    ],
+    [
+        [0.60916180, -52.244847, -599.74009, 2.0410801],
+        [0.72216486, 175.50839, -57974.816, 1.0901044],
+    ],
+    [
+        [0.61205763, -67.714354, 190.40660, 2.1588272],
+        [0.69357334, 70.953943, -28386.007, 1.4856447],
+    ],
+    [
+        [0.51137258, -229.51321, 13710.678, 2.7075538],
+        [0.63978285, -42.637076, -15522.605, 1.6628843],
+    ],
+    [
+        [0.50019557, -697.12796, 88163.892, 3.0836508],
+        [0.58988538, -537.69814, 54263.513, 2.3386375],
+    ],
+];
+const TRANS_K: [[[f64; 4]; 2]; NSP] = [
+    [
+        [0.85439436, 105.73224, -12347.848, 0.47793128],
+        [0.88407146, 133.57293, -11429.64, 0.24417019],
+    ],
+    [
+        [0.77229167, 6.8463210, -5893.3377, 1.2210365],
+        [0.90917351, 291.24182, -79650.171, 0.064851631],
+    ],
+    [
+        [0.60968928, -70.892249, 584.20624, 1.9337152],
+        [0.69075463, 62.676058, -25667.413, 1.2664189],
+    ],
+    [
+        [0.48056568, -507.86720, 35088.811, 3.6747794],
+        [0.69857277, -118.30477, -50688.859, 1.8650551],
+    ],
+    [
+        [1.0966389, -555.13429, 106234.08, -0.24664550],
+        [0.39367933, -2252.4226, 612174.58, 5.8011317],
+    ],
+];
+/// Temperature where the two CEA transport ranges join, per species (K).
+const TRANS_TMID: [f64; NSP] = [1000.0, 1000.0, 1000.0, 1000.0, 1073.2];
+/// Validity range of the mixture transport properties, K.
+pub const TRANSPORT_RANGE: (f64, f64) = (200.0, 5000.0);
+
+fn cea_ln<S: Scalar>(c: &[f64; 4], t: S) -> S {
+    let ti = t.recip();
+    t.ln() * c[0] + ti * c[1] + ti * ti * c[2] + c[3]
+}
+
+/// `ln` of a species transport property on the CEA fit, the two ranges blended over ±50 K with
+/// the smootherstep (the raw fits meet with ~1e-7 relative jumps in value). Temperatures are
+/// clamped to 150–6000 K (outside the fits the 1/T² terms would overflow).
+fn species_ln_transport<S: Scalar>(tab: &[[f64; 4]; 2], tmid: f64, t: S) -> S {
+    let t = if t.re() < 150.0 {
+        S::cst(150.0)
+    } else if t.re() > 6000.0 {
+        S::cst(6000.0)
+    } else {
+        t
+    };
+    let tr = t.re();
+    if tr <= tmid - BLEND_HALF {
+        return cea_ln(&tab[0], t);
+    }
+    if tr >= tmid + BLEND_HALF {
+        return cea_ln(&tab[1], t);
+    }
+    let w = smootherstep((t - (tmid - BLEND_HALF)) / (2.0 * BLEND_HALF));
+    cea_ln(&tab[0], t) * (S::cst(1.0) - w) + cea_ln(&tab[1], t) * w
 }
 
 /// Sutherland viscosity of air (USSA-76 Eq. 51), Pa·s.
@@ -444,9 +569,9 @@ pub enum GasProp {
     TFromH,
     /// T(s, p[, far]), K (Newton inverse of s).
     TFromS,
-    /// Dynamic viscosity μ(T), Pa·s.
+    /// Dynamic viscosity μ(T[, far]), Pa·s.
     Mu,
-    /// Thermal conductivity k(T), W/(m·K).
+    /// Thermal conductivity k(T[, far]), W/(m·K).
     K,
 }
 
@@ -483,7 +608,7 @@ impl GasProp {
             GasProp::TFromH => vec!["h"],
             _ => vec!["T"],
         };
-        if with_far && !matches!(self, GasProp::Mu | GasProp::K) {
+        if with_far {
             v.push("far");
         }
         v
@@ -509,7 +634,7 @@ impl Kernel for GasKernel {
     }
     fn eval<S: Scalar>(&self, a: &[S]) -> S {
         let ns = self.prop.n_state();
-        let far = if self.gas.with_far && !matches!(self.prop, GasProp::Mu | GasProp::K) {
+        let far = if self.gas.with_far {
             a[ns]
         } else {
             S::cst(0.0)
@@ -519,11 +644,7 @@ impl Kernel for GasKernel {
     fn check(&self, a: &[f64]) -> Result<(), String> {
         let what = format!("{}.{}", self.gas.name, self.prop.tag());
         let ns = self.prop.n_state();
-        let far = if self.gas.with_far && !matches!(self.prop, GasProp::Mu | GasProp::K) {
-            a[ns]
-        } else {
-            0.0
-        };
+        let far = if self.gas.with_far { a[ns] } else { 0.0 };
         range_str(&what, "far", far, 0.0, self.gas.mix.far_stoich)?;
         match self.prop {
             GasProp::Cp | GasProp::H | GasProp::S0 | GasProp::Gamma => {
@@ -533,7 +654,9 @@ impl Kernel for GasKernel {
                 range_str(&what, "T", a[0], T_MIN, T_MAX)?;
                 range_str(&what, "p", a[1], 1.0, 1.0e8)
             }
-            GasProp::Mu | GasProp::K => range_str(&what, "T", a[0], 100.0, 2000.0),
+            GasProp::Mu | GasProp::K => {
+                range_str(&what, "T", a[0], TRANSPORT_RANGE.0, TRANSPORT_RANGE.1)
+            }
             GasProp::R => Ok(()),
             GasProp::TFromH | GasProp::TFromS => {
                 let t = if self.prop == GasProp::TFromH {
@@ -585,7 +708,7 @@ impl Gas {
         self.mix.far_stoich
     }
     fn arity(&self, p: GasProp) -> usize {
-        p.n_state() + usize::from(self.with_far && !matches!(p, GasProp::Mu | GasProp::K))
+        p.n_state() + usize::from(self.with_far)
     }
     fn eval_prop<S: Scalar>(&self, prop: GasProp, a: &[S], far: S) -> S {
         let m = &*self.mix;
@@ -602,8 +725,8 @@ impl Gas {
             GasProp::Rho => a[1] / (m.r(far) * a[0]),
             GasProp::TFromH => m.t_from_h(a[0], far),
             GasProp::TFromS => m.t_from_s(a[0], a[1], far),
-            GasProp::Mu => sutherland_mu(a[0]),
-            GasProp::K => ussa_k(a[0]),
+            GasProp::Mu => m.transport(a[0], far, false),
+            GasProp::K => m.transport(a[0], far, true),
         }
     }
 
@@ -671,15 +794,18 @@ impl Gas {
         check_range(&self.name, "T(s,p)", t, T_MIN, T_MAX)?;
         Ok(t)
     }
-    /// Dynamic viscosity (Sutherland, USSA-76), Pa·s, valid 100–2000 K.
-    pub fn mu(&self, t: f64) -> Result<f64, MediaError> {
-        check_range(&self.name, "T", t, 100.0, 2000.0)?;
-        Ok(sutherland_mu(t))
+    /// Dynamic viscosity μ(T, far), Pa·s: CEA species fits mixed by Wilke's rule, 200–5000 K.
+    pub fn mu(&self, t: f64, far: f64) -> Result<f64, MediaError> {
+        check_range(&self.name, "T", t, TRANSPORT_RANGE.0, TRANSPORT_RANGE.1)?;
+        check_range(&self.name, "far", far, 0.0, self.mix.far_stoich)?;
+        Ok(self.mix.transport(t, self.far(far), false))
     }
-    /// Thermal conductivity (USSA-76), W/(m·K), valid 100–2000 K.
-    pub fn k(&self, t: f64) -> Result<f64, MediaError> {
-        check_range(&self.name, "T", t, 100.0, 2000.0)?;
-        Ok(ussa_k(t))
+    /// Thermal conductivity k(T, far), W/(m·K): CEA species fits mixed by Wilke's rule,
+    /// 200–5000 K.
+    pub fn k(&self, t: f64, far: f64) -> Result<f64, MediaError> {
+        check_range(&self.name, "T", t, TRANSPORT_RANGE.0, TRANSPORT_RANGE.1)?;
+        check_range(&self.name, "far", far, 0.0, self.mix.far_stoich)?;
+        Ok(self.mix.transport(t, self.far(far), true))
     }
     fn far(&self, far: f64) -> f64 {
         if self.with_far {

@@ -103,7 +103,7 @@ impl Medium {
     /// A property of this medium as an [`ExternalFunction`] with exact partials, by name.
     /// Gases: `cp, h, s0, gamma, mu, k` of `(T[, far])`, `s, rho` of `(T, p[, far])`, `R` of
     /// `([far])`, `T_of_h` of `(h[, far])`, `T_of_s_p` of `(s, p[, far])` (`far` only for
-    /// `CombustionGas`; `mu` and `k` never take it). Liquids: `rho, cp, h, mu, nu, k, Pr` of `(T)`.
+    /// `CombustionGas`). Liquids: `rho, cp, h, mu, nu, k, Pr` of `(T)`.
     /// Returns the argument names alongside.
     pub fn function(
         &self,

@@ -33,8 +33,8 @@ pub fn props_report(
             let f = far.unwrap_or(0.0);
             check_range(g.name(), "p", p, 1.0, 1e8)?;
             let cp = g.cp(t, f)?;
-            let mu = g.mu(t)?;
-            let k = g.k(t)?;
+            let mu = g.mu(t, f)?;
+            let k = g.k(t, f)?;
             let r = g.r(f);
             let mut v = vec![("T", t), ("p", p)];
             if g.has_far() {

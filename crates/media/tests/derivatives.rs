@@ -149,14 +149,19 @@ fn gas_functions() {
         if gas.has_far() {
             check(&gas.function(GasProp::R), &grid(&[fars.clone()]), 1e-9);
         }
+        // Transport: away from the CEA range joins (1000 K; 1073.2 K for H2O) blend edges.
+        let t_tr = vec![
+            210.0, 330.0, 480.0, 700.0, 930.0, 1000.4, 1040.0, 1073.0, 1100.0, 1500.0, 2600.0,
+            4400.0,
+        ];
         check(
             &gas.function(GasProp::Mu),
-            &grid(&[lin(100.0, 2000.0, 15)]),
+            &with_far(vec![t_tr.clone()]),
             1e-15,
         );
         check(
             &gas.function(GasProp::K),
-            &grid(&[lin(100.0, 2000.0, 15)]),
+            &with_far(vec![t_tr.clone()]),
             1e-12,
         );
         // Inverses: sample at states computed from valid temperatures.

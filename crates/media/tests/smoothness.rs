@@ -69,6 +69,13 @@ fn nasa_range_blend_is_c1() {
                 assert_c1(&f, &args, 0, t);
             }
         }
+        // Transport: CEA ranges joined at 1000 K (1073.2 K for H2O), blended ±50 K.
+        for prop in [GasProp::Mu, GasProp::K] {
+            let f = gas.function(prop);
+            for t in [950.0, 1000.0, 1023.2, 1050.0, 1073.2, 1123.2] {
+                assert_c1(&f, &args, 0, t);
+            }
+        }
         // h and s° are C1 at the constant-cp extensions below 200 K and above 6000 K (cp itself
         // is only C0 there: its slope drops to zero outside the data).
         for prop in [GasProp::H, GasProp::S0] {

@@ -336,15 +336,12 @@ for T in [{list}]:
 }
 
 /// Source: CoolProp viscosity and conductivity of Air at 1 atm (Lemmon & Jacobsen 2004), against
-/// the USSA-76 Sutherland and conductivity laws: within 2.5 % (μ and k) from 200 to
-/// 600 K and 5 % (μ) and 3 % (k) up to 1000 K. Also ambiance (USSA-76) at 288.15 K:
-/// μ = 1.7894e-5 Pa·s, k = 0.02534 W/(m·K).
+/// the CEA species fits mixed by Wilke's rule, 200–1500 K: μ within 0.5 %, k within 3.5 % (the
+/// CEA N2 and O2 conductivity fits themselves differ from Lemmon & Jacobsen by up to 2 %).
 #[test]
 fn air_transport_vs_coolprop() {
     let air = Gas::air();
-    assert!(rel(air.mu(288.15).unwrap(), 1.7894e-5) < 1e-4);
-    assert!(rel(air.k(288.15).unwrap(), 0.02534) < 1e-3);
-    let temps = [200.0, 300.0, 400.0, 600.0, 800.0, 1000.0];
+    let temps = [200.0, 300.0, 400.0, 600.0, 800.0, 1000.0, 1200.0, 1500.0];
     let list = temps
         .iter()
         .map(|t| format!("{t}"))
@@ -356,16 +353,26 @@ fn air_transport_vs_coolprop() {
     let v = python_coolprop(&script);
     for (i, t) in temps.iter().enumerate() {
         let (mu_ref, k_ref) = (v[2 * i], v[2 * i + 1]);
-        let (tol_mu, tol_k) = if *t <= 600.0 {
-            (0.025, 0.025)
-        } else {
-            (0.05, 0.03)
-        };
-        let mu = air.mu(*t).unwrap();
-        let k = air.k(*t).unwrap();
-        assert!(rel(mu, mu_ref) < tol_mu, "T {t}: mu {mu} vs {mu_ref}");
-        assert!(rel(k, k_ref) < tol_k, "T {t}: k {k} vs {k_ref}");
+        let mu = air.mu(*t, 0.0).unwrap();
+        let k = air.k(*t, 0.0).unwrap();
+        assert!(rel(mu, mu_ref) < 5e-3, "T {t}: mu {mu} vs {mu_ref}");
+        assert!(rel(k, k_ref) < 0.035, "T {t}: k {k} vs {k_ref}");
     }
+    // Combustion products: same as air at far = 0; water vapour raises k at 1500 K.
+    let cg = Gas::combustion(12.0, 23.0);
+    assert!(rel(cg.mu(1500.0, 0.0).unwrap(), air.mu(1500.0, 0.0).unwrap()) < 1e-12);
+    assert!(cg.k(1500.0, 0.03).unwrap() > cg.k(1500.0, 0.0).unwrap());
+}
+
+/// Source: ambiance (USSA-76 laws) at 288.15 K: μ = 1.7894e-5 Pa·s, k = 0.02534 W/(m·K); at
+/// 216.65 K: 1.4216e-5 Pa·s, 0.01952 W/(m·K).
+#[test]
+fn ussa76_transport_laws() {
+    use t2t_media::gas::{sutherland_mu, ussa_k};
+    assert!(rel(sutherland_mu(288.15), 1.7894e-5) < 1e-4);
+    assert!(rel(ussa_k(288.15), 0.02534) < 1e-3);
+    assert!(rel(sutherland_mu(216.65), 1.4216e-5) < 1e-4);
+    assert!(rel(ussa_k(216.65), 0.01952) < 1e-3);
 }
 
 /// Source: NASA TP-2002-211556 data imply h(298.15 K) = 0 for N2/O2/Ar and the formation
