@@ -561,7 +561,7 @@ pub enum GasProp {
     S,
     /// γ(T[, far]) = cp/(cp − R).
     Gamma,
-    /// R([far]), J/(kg·K).
+    /// R(far) (no argument for air), J/(kg·K).
     R,
     /// Density ρ(T, p[, far]) = p/(R T), kg/m³.
     Rho,
