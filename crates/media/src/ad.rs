@@ -19,9 +19,9 @@ use std::sync::Arc;
 
 use t2t_expr::ExternalFunction;
 
-/// Highest derivative order evaluated exactly with hyper-dual numbers. Orders above this (never
-/// needed by the solver, which uses at most second derivatives) fall back to a central finite
-/// difference of the order-`MAX_ORDER` partial.
+/// Highest derivative order evaluated exactly with hyper-dual numbers. Order `MAX_ORDER + 1`
+/// (never needed by the solver, which uses at most second derivatives) is a central finite
+/// difference of the exact order-`MAX_ORDER` partial; `partial` of that returns `None`.
 pub const MAX_ORDER: usize = 4;
 const NC: usize = 1 << MAX_ORDER;
 /// Largest number of arguments of a media kernel.
@@ -455,7 +455,9 @@ impl<K: Kernel> ExternalFunction for AdFn<K> {
         (up - dn) / (2.0 * h)
     }
     fn partial(&self, i: usize) -> Option<Arc<dyn ExternalFunction>> {
-        if i >= self.kernel.arity() || self.dirs.len() > MAX_ORDER + 2 {
+        // Orders 1..=MAX_ORDER are exact, MAX_ORDER + 1 is a finite difference of the exact
+        // MAX_ORDER partial; nothing higher is offered.
+        if i >= self.kernel.arity() || self.dirs.len() > MAX_ORDER {
             return None;
         }
         let mut dirs = self.dirs.clone();

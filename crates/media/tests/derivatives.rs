@@ -517,3 +517,27 @@ fn liquid_functions() {
         }
     }
 }
+
+/// Third and fourth derivatives are exact too (hyper-dual orders up to 4): d³h/dT³ = d²cp/dT².
+#[test]
+fn higher_order_partials() {
+    let air = Gas::air();
+    let h = air.function(GasProp::H);
+    let cp = air.function(GasProp::Cp);
+    let h3 = h
+        .partial(0)
+        .unwrap()
+        .partial(0)
+        .unwrap()
+        .partial(0)
+        .unwrap();
+    let cp2 = cp.partial(0).unwrap().partial(0).unwrap();
+    for t in [300.0, 700.0, 1500.0] {
+        let (a, b) = (h3.eval(&[t]), cp2.eval(&[t]));
+        assert!((a - b).abs() <= 1e-9 * b.abs().max(1e-12), "{a} {b}");
+    }
+    let h4 = h3.partial(0).unwrap();
+    let h5 = h4.partial(0).unwrap();
+    assert!(h5.eval(&[700.0]).is_finite());
+    assert!(h5.partial(0).is_none());
+}
