@@ -288,3 +288,51 @@ pub fn check_gamma(gamma: f64) -> Result<(), MediaError> {
         5.0 / 3.0 + 1e-9,
     )
 }
+
+/// Incompressible (liquid) orifice / valve: `ṁ = Cd A sqrt(2 ρ |Δp|) sign(Δp)` (T-MATS
+/// `Vol_Valve` form), `Δp = p1 − p2`. Inside `|Δp| < dp_reg` (Pa) the square root is replaced by
+/// the odd cubic `a Δp + b Δp³` matching value and slope at ±dp_reg (C1, monotone, zero at 0).
+pub fn liquid_orifice_mdot<S: Scalar>(dp: S, rho: S, area: S, cd: S, dp_reg: f64) -> S {
+    let d = if dp_reg.is_finite() && dp_reg > 0.0 {
+        dp_reg
+    } else {
+        1.0
+    };
+    let rho = if rho.re() < 0.0 { S::cst(0.0) } else { rho };
+    let k = cd * area * (rho * 2.0).sqrt();
+    let x = dp.re();
+    if x >= d {
+        k * dp.sqrt()
+    } else if x <= -d {
+        -(k * (-dp).sqrt())
+    } else {
+        // a = 1.25 K/√δ, b = −0.25 K/δ^2.5
+        k * (dp * (1.25 / d.sqrt()) - dp * dp * dp * (0.25 / d.powf(2.5)))
+    }
+}
+
+struct LiquidOrificeKernel(f64);
+impl Kernel for LiquidOrificeKernel {
+    fn arity(&self) -> usize {
+        4
+    }
+    fn eval<S: Scalar>(&self, a: &[S]) -> S {
+        liquid_orifice_mdot(a[0], a[1], a[2], a[3], self.0)
+    }
+    fn check(&self, a: &[f64]) -> Result<(), String> {
+        range_str("liquid orifice", "dp", a[0], -1e9, 1e9)?;
+        range_str("liquid orifice", "rho", a[1], 1e-3, 2e4)?;
+        range_str("liquid orifice", "area", a[2], 0.0, 1e3)?;
+        range_str("liquid orifice", "cd", a[3], 0.0, 1.0)
+    }
+}
+
+/// [`liquid_orifice_mdot`] as an [`ExternalFunction`] of `(dp, rho, area, cd)` with
+/// regularisation half-width `dp_reg` (Pa), named `"liquid_orifice(reg=..)"`.
+pub fn liquid_orifice_function(dp_reg: f64) -> Arc<dyn ExternalFunction> {
+    AdFn::new(
+        format!("liquid_orifice(reg={dp_reg})"),
+        LiquidOrificeKernel(dp_reg),
+    )
+    .shared()
+}

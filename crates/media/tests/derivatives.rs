@@ -325,6 +325,18 @@ fn orifice_function_all_regimes() {
 }
 
 #[test]
+fn liquid_orifice_function_all_regimes() {
+    let f = t2t_media::flow::liquid_orifice_function(100.0);
+    let pts = grid(&[
+        vec![-2e5, -350.0, -40.0, 13.0, 60.0, 700.0, 3e6],
+        vec![790.0],
+        vec![2e-4],
+        vec![0.65],
+    ]);
+    check_step(&f, &pts, 1e-15, &[1e-4]);
+}
+
+#[test]
 fn correlation_functions() {
     use Correlation::*;
     let re_t = lin(3000.0, 1e6, 9);

@@ -196,3 +196,12 @@ fn checker_detects_breaks() {
     let (_, js) = jumps(&cp, &[0.0], 0, 200.0);
     assert!(js > 1e-3, "{js}");
 }
+
+#[test]
+fn liquid_orifice_is_c1() {
+    let f = t2t_media::flow::liquid_orifice_function(100.0);
+    for dp in [-100.0, 0.0, 100.0] {
+        let (jv, js) = jumps(&f, &[0.0, 800.0, 1e-4, 0.7], 0, dp);
+        assert!(jv < 1e-7 && js < 1e-5, "{dp}: {jv:e} {js:e}");
+    }
+}

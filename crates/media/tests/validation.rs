@@ -543,3 +543,15 @@ fn paper_eq_22_as_printed_disagrees() {
     assert!(rel(with_root, 254.626827) < 1e-8);
     assert!(rel(printed, 254.626827) > 0.05, "{printed}");
 }
+
+/// Incompressible orifice (T-MATS `Vol_Valve`: ṁ = Cd A sqrt(2 ρ Δp)): Δp 1 bar, ρ 800 kg/m³,
+/// A 1 cm², Cd 0.7 → 0.7e-4 · sqrt(1.6e8) = 0.885438 kg/s; reverse flow is antisymmetric.
+#[test]
+fn liquid_orifice_value() {
+    use t2t_media::flow::liquid_orifice_mdot;
+    let m = liquid_orifice_mdot(1e5, 800.0, 1e-4, 0.7, 100.0);
+    assert!(rel(m, 0.7e-4 * 1.6e8_f64.sqrt()) < 1e-14);
+    assert!(rel(m, 0.885438) < 1e-6);
+    assert_eq!(liquid_orifice_mdot(-1e5, 800.0, 1e-4, 0.7, 100.0), -m);
+    assert_eq!(liquid_orifice_mdot(0.0, 800.0, 1e-4, 0.7, 100.0), 0.0);
+}
