@@ -7,7 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
-use t2t_solve::problems::{akzo_nobel, brusselator1d, heat1d, hires, robertson, transistor_amplifier, Setup};
+use t2t_solve::problems::{
+    akzo_nobel, brusselator1d, heat1d, hires, robertson, transistor_amplifier, Setup,
+};
 use t2t_solve::{DaeProblem, Integrator, Options, Outcome, Stats, Tolerance};
 
 /// Options of the `solver` subcommand.
@@ -64,7 +66,11 @@ struct Run {
     solve_s: f64,
 }
 
-fn run_t2t<P: DaeProblem + Clone>(setup: &Setup<P>, case: &Case, reps: usize) -> Result<Run, String> {
+fn run_t2t<P: DaeProblem + Clone>(
+    setup: &Setup<P>,
+    case: &Case,
+    reps: usize,
+) -> Result<Run, String> {
     let mut best_setup = f64::INFINITY;
     let mut best_solve = f64::INFINITY;
     let mut y = Vec::new();
@@ -76,7 +82,10 @@ fn run_t2t<P: DaeProblem + Clone>(setup: &Setup<P>, case: &Case, reps: usize) ->
         let mut sim = Integrator::new(problem, setup.t0, &setup.y0, &setup.yp0, case.options(n))
             .map_err(|e| format!("t2t setup: {e}"))?;
         let t1 = Instant::now();
-        match sim.advance(setup.t_end).map_err(|e| format!("t2t {}: {e}", case.name))? {
+        match sim
+            .advance(setup.t_end)
+            .map_err(|e| format!("t2t {}: {e}", case.name))?
+        {
             Outcome::Reached(_) => {}
             o => return Err(format!("unexpected outcome {o:?}")),
         }
@@ -98,16 +107,25 @@ fn run_t2t<P: DaeProblem + Clone>(setup: &Setup<P>, case: &Case, reps: usize) ->
 }
 
 fn driver_source() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("ida").join("driver.c")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("ida")
+        .join("driver.c")
 }
 
 /// Installs SUNDIALS if needed and compiles the C driver; returns the executable path.
 fn build_driver() -> Result<PathBuf, String> {
-    if !Path::new("/usr/include/ida/ida.h").exists() || !Path::new("/usr/include/sunlinsol/sunlinsol_klu.h").exists() {
+    if !Path::new("/usr/include/ida/ida.h").exists()
+        || !Path::new("/usr/include/sunlinsol/sunlinsol_klu.h").exists()
+    {
         eprintln!("SUNDIALS headers missing: apt-get install -y libsundials-dev");
         let _ = Command::new("apt-get").arg("update").status();
         let st = Command::new("apt-get")
-            .args(["install", "-y", "--no-install-recommends", "libsundials-dev"])
+            .args([
+                "install",
+                "-y",
+                "--no-install-recommends",
+                "libsundials-dev",
+            ])
             .status()
             .map_err(|e| format!("apt-get: {e}"))?;
         if !st.success() {
@@ -135,27 +153,54 @@ fn build_driver() -> Result<PathBuf, String> {
     }
     let o = cmd.output().map_err(|e| format!("gcc: {e}"))?;
     if !o.status.success() {
-        return Err(format!("gcc failed: {}", String::from_utf8_lossy(&o.stderr)));
+        return Err(format!(
+            "gcc failed: {}",
+            String::from_utf8_lossy(&o.stderr)
+        ));
     }
     Ok(out)
 }
 
-fn run_ida(driver: &Path, name: &str, grid: usize, rtol: f64, atol: f64, reps: usize) -> Result<Run, String> {
+fn run_ida(
+    driver: &Path,
+    name: &str,
+    grid: usize,
+    rtol: f64,
+    atol: f64,
+    reps: usize,
+) -> Result<Run, String> {
     let o = Command::new(driver)
-        .args([name, &grid.to_string(), &format!("{rtol:e}"), &format!("{atol:e}"), &reps.max(1).to_string()])
+        .args([
+            name,
+            &grid.to_string(),
+            &format!("{rtol:e}"),
+            &format!("{atol:e}"),
+            &reps.max(1).to_string(),
+        ])
         .output()
         .map_err(|e| format!("running IDA driver: {e}"))?;
     if !o.status.success() {
-        return Err(format!("IDA driver failed on {name}: {}", String::from_utf8_lossy(&o.stderr)));
+        return Err(format!(
+            "IDA driver failed on {name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        ));
     }
     let text = String::from_utf8_lossy(&o.stdout);
     let mut y = Vec::new();
     let mut stats: Option<Vec<f64>> = None;
     for line in text.lines() {
         if let Some(rest) = line.strip_prefix("STATS ") {
-            stats = Some(rest.split_whitespace().filter_map(|v| v.parse().ok()).collect());
+            stats = Some(
+                rest.split_whitespace()
+                    .filter_map(|v| v.parse().ok())
+                    .collect(),
+            );
         } else if let Some(rest) = line.strip_prefix("Y ") {
-            y.push(rest.trim().parse::<f64>().map_err(|e| format!("bad driver output {line}: {e}"))?);
+            y.push(
+                rest.trim()
+                    .parse::<f64>()
+                    .map_err(|e| format!("bad driver output {line}: {e}"))?,
+            );
         }
     }
     let s = stats.ok_or("driver printed no STATS line")?;
@@ -176,11 +221,19 @@ fn run_ida(driver: &Path, name: &str, grid: usize, rtol: f64, atol: f64, reps: u
 /// Error measure per problem: max abs (Robertson, Brusselator), max abs / max |ref| (heat),
 /// max componentwise relative (HIRES, transistor amplifier, Akzo Nobel).
 fn error(name: &str, y: &[f64], r: &[f64]) -> f64 {
-    let abs = y.iter().zip(r).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let abs = y
+        .iter()
+        .zip(r)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     match name {
         "robertson" | "bruss" => abs,
         "heat" => abs / r.iter().map(|v| v.abs()).fold(0.0, f64::max),
-        _ => y.iter().zip(r).map(|(a, b)| ((a - b) / b).abs()).fold(0.0, f64::max),
+        _ => y
+            .iter()
+            .zip(r)
+            .map(|(a, b)| ((a - b) / b).abs())
+            .fold(0.0, f64::max),
     }
 }
 
@@ -196,17 +249,45 @@ pub fn run(args: &SolverArgs) -> Result<(), String> {
     let driver = build_driver()?;
     let mut cases = Vec::new();
     for rtol in [1e-4, 1e-6, 1e-8] {
-        cases.push(Case { name: "robertson", grid: 0, rtol });
-        cases.push(Case { name: "hires", grid: 0, rtol });
-        cases.push(Case { name: "akzo", grid: 0, rtol });
+        cases.push(Case {
+            name: "robertson",
+            grid: 0,
+            rtol,
+        });
+        cases.push(Case {
+            name: "hires",
+            grid: 0,
+            rtol,
+        });
+        cases.push(Case {
+            name: "akzo",
+            grid: 0,
+            rtol,
+        });
     }
-    cases.push(Case { name: "transamp", grid: 0, rtol: 1e-6 });
-    let grids: &[usize] = if args.quick { &[100, 1000] } else { &[100, 1000, 10_000] };
+    cases.push(Case {
+        name: "transamp",
+        grid: 0,
+        rtol: 1e-6,
+    });
+    let grids: &[usize] = if args.quick {
+        &[100, 1000]
+    } else {
+        &[100, 1000, 10_000]
+    };
     for &g in grids {
-        cases.push(Case { name: "heat", grid: g, rtol: 1e-6 });
+        cases.push(Case {
+            name: "heat",
+            grid: g,
+            rtol: 1e-6,
+        });
     }
     for &g in grids {
-        cases.push(Case { name: "bruss", grid: g, rtol: 1e-6 });
+        cases.push(Case {
+            name: "bruss",
+            grid: g,
+            rtol: 1e-6,
+        });
     }
     let mut bruss_solve = Vec::new();
     for case in &cases {
@@ -228,7 +309,10 @@ pub fn run(args: &SolverArgs) -> Result<(), String> {
         };
         let ida = run_ida(&driver, case.name, case.grid, case.rtol, case.atol(), reps)?;
         if ida.n != t2t.n {
-            return Err(format!("{}: IDA driver returned {} values, t2t {}", case.name, ida.n, t2t.n));
+            return Err(format!(
+                "{}: IDA driver returned {} values, t2t {}",
+                case.name, ida.n, t2t.n
+            ));
         }
         let reference: Vec<f64> = match case.name {
             "robertson" => robertson::REFERENCE_1E11.to_vec(),

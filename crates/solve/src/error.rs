@@ -20,7 +20,9 @@ pub enum SolverError {
         h: f64,
     },
     /// The local error test failed too many times in one step.
-    #[error("error test failed {failures} times at t = {t} (h = {h:e}); worst component {component}")]
+    #[error(
+        "error test failed {failures} times at t = {t} (h = {h:e}); worst component {component}"
+    )]
     ErrorTestFailures {
         /// Time at the start of the failing step.
         t: f64,

@@ -39,7 +39,9 @@ pub struct EventHit {
 
 enum NlsFail {
     /// Recoverable: cut the step. `singular` remembers a singular matrix.
-    Recoverable { singular: Option<Singular> },
+    Recoverable {
+        singular: Option<Singular>,
+    },
     Fatal(SolverError),
 }
 
@@ -114,7 +116,9 @@ pub struct Integrator<P: DaeProblem> {
 
 fn fail_residual(t: f64, e: ResidualError) -> SolverError {
     let message = match e {
-        ResidualError::Recoverable(m) => format!("recoverable failure that could not be recovered: {m}"),
+        ResidualError::Recoverable(m) => {
+            format!("recoverable failure that could not be recovered: {m}")
+        }
         ResidualError::Unrecoverable(m) => m,
     };
     SolverError::ResidualFailure { t, message }
@@ -140,7 +144,9 @@ impl<P: DaeProblem> Integrator<P> {
             )));
         }
         if !t0.is_finite() || y0.iter().chain(yp0).any(|v| !v.is_finite()) {
-            return Err(SolverError::InvalidInput("non-finite initial time or values".into()));
+            return Err(SolverError::InvalidInput(
+                "non-finite initial time or values".into(),
+            ));
         }
         if !(1..=5).contains(&opts.max_order) {
             return Err(SolverError::InvalidInput(format!(
@@ -148,16 +154,24 @@ impl<P: DaeProblem> Integrator<P> {
                 opts.max_order
             )));
         }
-        if !(opts.max_step > 0.0) {
+        if opts.max_step.is_nan() || opts.max_step <= 0.0 {
             return Err(SolverError::InvalidInput("max_step must be > 0".into()));
         }
         if let Some(h) = opts.init_step {
             if !(h > 0.0 && h.is_finite()) {
-                return Err(SolverError::InvalidInput("init_step must be finite and > 0".into()));
+                return Err(SolverError::InvalidInput(
+                    "init_step must be finite and > 0".into(),
+                ));
             }
         }
-        let rtol = opts.rtol.expand(n, "rtol").map_err(SolverError::InvalidInput)?;
-        let atol = opts.atol.expand(n, "atol").map_err(SolverError::InvalidInput)?;
+        let rtol = opts
+            .rtol
+            .expand(n, "rtol")
+            .map_err(SolverError::InvalidInput)?;
+        let atol = opts
+            .atol
+            .expand(n, "atol")
+            .map_err(SolverError::InvalidInput)?;
         if let Some(i) = (0..n).find(|&i| rtol[i] == 0.0 && atol[i] == 0.0) {
             return Err(SolverError::InvalidInput(format!(
                 "rtol and atol are both zero for component {i}"
@@ -173,11 +187,18 @@ impl<P: DaeProblem> Integrator<P> {
             )));
         }
         pattern.validate().map_err(SolverError::InvalidPattern)?;
-        let lin = LinearSolver::new(&pattern, opts.linear_solver).map_err(SolverError::InvalidPattern)?;
+        let lin =
+            LinearSolver::new(&pattern, opts.linear_solver).map_err(SolverError::InvalidPattern)?;
         let use_mask = opts.suppress_alg && kinds.contains(&VarKind::Algebraic);
         let err_mask = kinds
             .iter()
-            .map(|k| if opts.suppress_alg && *k == VarKind::Algebraic { 0.0 } else { 1.0 })
+            .map(|k| {
+                if opts.suppress_alg && *k == VarKind::Algebraic {
+                    0.0
+                } else {
+                    1.0
+                }
+            })
             .collect();
         let nrt = problem.num_events();
         let mut dirs = vec![Direction::Both; nrt];
@@ -215,7 +236,11 @@ impl<P: DaeProblem> Integrator<P> {
             err_k: 0.0,
             err_km1: 0.0,
             tn: t0,
-            hmax_inv: if opts.max_step.is_finite() { 1.0 / opts.max_step } else { 0.0 },
+            hmax_inv: if opts.max_step.is_finite() {
+                1.0 / opts.max_step
+            } else {
+                0.0
+            },
             tstop: opts.tstop,
             started: false,
             force_setup: true,
@@ -279,7 +304,9 @@ impl<P: DaeProblem> Integrator<P> {
             )));
         }
         if !t.is_finite() || y.iter().chain(yp).any(|v| !v.is_finite()) {
-            return Err(SolverError::InvalidInput("reinit: non-finite values".into()));
+            return Err(SolverError::InvalidInput(
+                "reinit: non-finite values".into(),
+            ));
         }
         self.tn = t;
         self.yy.copy_from_slice(y);
@@ -467,7 +494,9 @@ impl<P: DaeProblem> Integrator<P> {
 
     fn drive(&mut self, tout: f64, one_step: bool) -> Result<Outcome, SolverError> {
         if !tout.is_finite() {
-            return Err(SolverError::InvalidInput(format!("tout = {tout} is not finite")));
+            return Err(SolverError::InvalidInput(format!(
+                "tout = {tout} is not finite"
+            )));
         }
         if !self.started {
             self.initialize(tout)?;
@@ -480,7 +509,9 @@ impl<P: DaeProblem> Integrator<P> {
                 }
             }
             if !one_step && tout <= self.tn {
-                if tout < self.tn - self.hused * (1.0 + 100.0 * UROUND) - 100.0 * UROUND * self.tn.abs() {
+                if tout
+                    < self.tn - self.hused * (1.0 + 100.0 * UROUND) - 100.0 * UROUND * self.tn.abs()
+                {
                     return Err(SolverError::BadOutputTime {
                         tout,
                         tlo: self.tn - self.hused,
@@ -516,7 +547,11 @@ impl<P: DaeProblem> Integrator<P> {
             nsteps += 1;
             self.set_ewt();
             if self.nrt > 0 {
-                let thi = if one_step || self.tn <= tout { self.tn } else { tout };
+                let thi = if one_step || self.tn <= tout {
+                    self.tn
+                } else {
+                    tout
+                };
                 if self.root_check(thi)? {
                     return Ok(Outcome::Event(self.t_out));
                 }
@@ -563,7 +598,9 @@ impl<P: DaeProblem> Integrator<P> {
     /// IDAGetSolution. `t` should lie within the last step `[tn - h, tn]`.
     pub fn interpolate(&self, t: f64, y: &mut [f64], yp: &mut [f64]) -> Result<(), SolverError> {
         if y.len() != self.n || yp.len() != self.n {
-            return Err(SolverError::InvalidInput("interpolate: wrong output length".into()));
+            return Err(SolverError::InvalidInput(
+                "interpolate: wrong output length".into(),
+            ));
         }
         self.check_dense_time(t)?;
         if !self.started || self.nst == 0 {
@@ -592,7 +629,9 @@ impl<P: DaeProblem> Integrator<P> {
     /// `t`, like IDAGetDky.
     pub fn dense_derivative(&self, t: f64, k: usize, out: &mut [f64]) -> Result<(), SolverError> {
         if out.len() != self.n {
-            return Err(SolverError::InvalidInput("dense_derivative: wrong output length".into()));
+            return Err(SolverError::InvalidInput(
+                "dense_derivative: wrong output length".into(),
+            ));
         }
         let kused = self.kused.max(1);
         if k > kused {
@@ -658,7 +697,10 @@ impl<P: DaeProblem> Integrator<P> {
             self.tn = saved_t + self.hh;
             if self.tn == saved_t || self.hh <= 0.0 {
                 self.restore(saved_t);
-                return Err(SolverError::StepTooSmall { t: saved_t, h: self.hh });
+                return Err(SolverError::StepTooSmall {
+                    t: saved_t,
+                    h: self.hh,
+                });
             }
             let nls = self.nonlinear_solve();
             let result = match nls {
@@ -714,9 +756,14 @@ impl<P: DaeProblem> Integrator<P> {
                                 });
                             }
                             if nef == 1 {
-                                let err_knew = if self.kk == self.knew { self.err_k } else { self.err_km1 };
+                                let err_knew = if self.kk == self.knew {
+                                    self.err_k
+                                } else {
+                                    self.err_km1
+                                };
                                 self.kk = self.knew;
-                                let rr = 0.9 * (2.0 * err_knew + 0.0001).powf(-1.0 / (self.kk as f64 + 1.0));
+                                let rr = 0.9
+                                    * (2.0 * err_knew + 0.0001).powf(-1.0 / (self.kk as f64 + 1.0));
                                 self.hh *= rr.clamp(0.25, 0.9);
                             } else if nef == 2 {
                                 self.kk = self.knew;
@@ -727,8 +774,13 @@ impl<P: DaeProblem> Integrator<P> {
                             }
                         }
                     }
-                    if self.hh < 10.0 * UROUND * saved_t.abs().max(self.hh) || self.hh < f64::MIN_POSITIVE * 1e10 {
-                        return Err(SolverError::StepTooSmall { t: saved_t, h: self.hh });
+                    if self.hh < 10.0 * UROUND * saved_t.abs().max(self.hh)
+                        || self.hh < f64::MIN_POSITIVE * 1e10
+                    {
+                        return Err(SolverError::StepTooSmall {
+                            t: saved_t,
+                            h: self.hh,
+                        });
                     }
                 }
             }
@@ -811,7 +863,13 @@ impl<P: DaeProblem> Integrator<P> {
 
     fn setup(&mut self) -> Result<(), NlsFail> {
         self.stats.jacobian_evals += 1;
-        let r = self.problem.jacobian(self.tn, &self.yy_pred, &self.yp_pred, self.cj, &mut self.jac);
+        let r = self.problem.jacobian(
+            self.tn,
+            &self.yy_pred,
+            &self.yp_pred,
+            self.cj,
+            &mut self.jac,
+        );
         self.force_setup = false;
         self.cjold = self.cj;
         self.cjratio = 1.0;
@@ -854,12 +912,19 @@ impl<P: DaeProblem> Integrator<P> {
             self.ee.fill(0.0);
             self.yy.copy_from_slice(&self.yy_pred);
             self.yp.copy_from_slice(&self.yp_pred);
-            let scale = if self.cjratio != 1.0 { 2.0 / (1.0 + self.cjratio) } else { 1.0 };
+            let scale = if self.cjratio != 1.0 {
+                2.0 / (1.0 + self.cjratio)
+            } else {
+                1.0
+            };
             let mut m = 0usize;
             let failed_recoverable: bool;
             loop {
                 self.stats.residual_evals += 1;
-                match self.problem.residual(self.tn, &self.yy, &self.yp, &mut self.delta) {
+                match self
+                    .problem
+                    .residual(self.tn, &self.yy, &self.yp, &mut self.delta)
+                {
                     Ok(()) => {}
                     Err(ResidualError::Recoverable(_)) => {
                         failed_recoverable = true;
@@ -890,8 +955,13 @@ impl<P: DaeProblem> Integrator<P> {
                     finite &= d.is_finite();
                 }
                 if !finite {
-                    failed_recoverable = true;
-                    break;
+                    // Numerically singular iteration matrix (zero pivot): cut the step.
+                    return Err(NlsFail::Recoverable {
+                        singular: Some(Singular {
+                            row: None,
+                            col: None,
+                        }),
+                    });
                 }
                 let delnrm = (s / self.n as f64).sqrt();
                 if m == 0 {
@@ -1062,11 +1132,23 @@ impl<P: DaeProblem> Integrator<P> {
 
     fn eval_g(&mut self, t: f64, at_tn: bool, out_hi: bool) -> Result<(), SolverError> {
         self.stats.event_evals += 1;
-        let g = if out_hi { &mut self.ghi } else { &mut self.gmid };
+        let g = if out_hi {
+            &mut self.ghi
+        } else {
+            &mut self.gmid
+        };
         let r = if at_tn {
             self.problem.events(t, &self.yy, &self.yp, g)
         } else {
-            interpolate(&self.phi, &self.psi, self.kused, self.tn, t, &mut self.y_tmp, &mut self.yp_tmp);
+            interpolate(
+                &self.phi,
+                &self.psi,
+                self.kused,
+                self.tn,
+                t,
+                &mut self.y_tmp,
+                &mut self.yp_tmp,
+            );
             self.problem.events(t, &self.y_tmp, &self.yp_tmp, g)
         };
         r.map_err(|e| fail_residual(t, e))
@@ -1122,7 +1204,11 @@ impl<P: DaeProblem> Integrator<P> {
             let mut maxfrac = -1.0;
             for i in 0..s.nrt {
                 if s.crossing(i, s.glo[i], g[i]) {
-                    let frac = if g[i] == 0.0 { f64::INFINITY } else { (g[i] / (g[i] - s.glo[i])).abs() };
+                    let frac = if g[i] == 0.0 {
+                        f64::INFINITY
+                    } else {
+                        (g[i] / (g[i] - s.glo[i])).abs()
+                    };
                     if frac > maxfrac {
                         maxfrac = frac;
                         imax = Some(i);
@@ -1133,7 +1219,8 @@ impl<P: DaeProblem> Integrator<P> {
         };
         let mut imax = pick(self, &self.ghi).unwrap_or(0);
         // Only iterate if no indicator is exactly zero at thi.
-        let exact_zero = (0..self.nrt).any(|i| self.ghi[i] == 0.0 && self.crossing(i, self.glo[i], 0.0));
+        let exact_zero =
+            (0..self.nrt).any(|i| self.ghi[i] == 0.0 && self.crossing(i, self.glo[i], 0.0));
         if !exact_zero {
             let mut alph = 1.0f64;
             let mut side = 0u8;
@@ -1307,8 +1394,10 @@ impl<P: DaeProblem> crate::nonlinear::NewtonSystem for IcSystem<'_, P> {
     fn jacobian(&mut self, z: &[f64], values: &mut [f64]) -> Result<(), ResidualError> {
         self.load(z);
         self.stats.jacobian_evals += 2;
-        self.problem.jacobian(self.t, &self.y, &self.yp, 0.0, &mut self.jac0)?;
-        self.problem.jacobian(self.t, &self.y, &self.yp, 1.0, values)?;
+        self.problem
+            .jacobian(self.t, &self.y, &self.yp, 0.0, &mut self.jac0)?;
+        self.problem
+            .jacobian(self.t, &self.y, &self.yp, 1.0, values)?;
         for j in 0..self.pattern.n {
             for k in self.pattern.col_ptr[j]..self.pattern.col_ptr[j + 1] {
                 values[k] = match self.kinds[j] {

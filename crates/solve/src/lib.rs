@@ -47,6 +47,9 @@
 //! # Ok::<(), t2t_solve::SolverError>(())
 //! ```
 
+// Index loops mirror the published algorithms (IDA, BCP) and keep several arrays in lockstep.
+#![allow(clippy::needless_range_loop)]
+
 mod error;
 mod integrator;
 mod linalg;

@@ -50,6 +50,7 @@ pub(crate) struct LinearSolver {
     n: usize,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
+    row_nz: Vec<bool>,
     inner: Inner,
 }
 
@@ -92,6 +93,7 @@ impl LinearSolver {
             n,
             col_ptr: pattern.col_ptr.clone(),
             row_idx: pattern.row_idx.clone(),
+            row_nz: vec![false; n],
             inner,
         })
     }
@@ -125,13 +127,22 @@ impl LinearSolver {
                 }
                 d.factor().map_err(|(row, col)| {
                     // Prefer a structurally/numerically empty row or column if there is one.
-                    diagnose(n, &self.col_ptr, &self.row_idx, values).unwrap_or(Singular {
-                        row: Some(row),
-                        col: Some(col),
-                    })
+                    diagnose(n, &self.col_ptr, &self.row_idx, values, &mut self.row_nz).unwrap_or(
+                        Singular {
+                            row: Some(row),
+                            col: Some(col),
+                        },
+                    )
                 })
             }
             Inner::Sparse(s) => {
+                // faer accepts zero pivots silently: catch empty rows/columns first (O(nnz)).
+                if let Some(sing) =
+                    diagnose(n, &self.col_ptr, &self.row_idx, values, &mut self.row_nz)
+                {
+                    s.factored = false;
+                    return Err(sing);
+                }
                 let mat = SparseColMatRef::new(
                     SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx),
                     values,
@@ -157,8 +168,7 @@ impl LinearSolver {
                             }
                             _ => None,
                         };
-                        Err(diagnose(n, &self.col_ptr, &self.row_idx, values)
-                            .unwrap_or(Singular { row: None, col }))
+                        Err(Singular { row: None, col })
                     }
                 }
             }
@@ -187,8 +197,14 @@ impl LinearSolver {
 }
 
 /// Finds an all-zero column or row of the matrix, naming the variable or equation.
-fn diagnose(n: usize, col_ptr: &[usize], row_idx: &[usize], values: &[f64]) -> Option<Singular> {
-    let mut row_nz = vec![false; n];
+fn diagnose(
+    n: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+    values: &[f64],
+    row_nz: &mut [bool],
+) -> Option<Singular> {
+    row_nz.fill(false);
     let mut zero_col = None;
     for j in 0..n {
         let mut any = false;
@@ -292,12 +308,17 @@ mod tests {
 
     fn check(kind: LinearSolverKind) {
         // 3x3 tridiagonal-ish matrix [[4,1,0],[1,3,1],[0,2,5]] in CSC.
-        let p = Sparsity::from_entries(3, &[(0, 0), (1, 0), (0, 1), (1, 1), (2, 1), (1, 2), (2, 2)]);
+        let p =
+            Sparsity::from_entries(3, &[(0, 0), (1, 0), (0, 1), (1, 1), (2, 1), (1, 2), (2, 2)]);
         let vals = [4.0, 1.0, 1.0, 3.0, 2.0, 1.0, 5.0];
         let mut s = LinearSolver::new(&p, kind).unwrap();
         s.factor(&vals).unwrap();
         let x = [1.0, -2.0, 3.0];
-        let mut b = [4.0 * x[0] + x[1], x[0] + 3.0 * x[1] + x[2], 2.0 * x[1] + 5.0 * x[2]];
+        let mut b = [
+            4.0 * x[0] + x[1],
+            x[0] + 3.0 * x[1] + x[2],
+            2.0 * x[1] + 5.0 * x[2],
+        ];
         s.solve(&mut b);
         for i in 0..3 {
             assert!((b[i] - x[i]).abs() < 1e-12, "{kind:?} {b:?}");

@@ -84,7 +84,7 @@ fn scaled_max(f: &[f64], rs: &[f64]) -> (usize, f64) {
     let mut best = (0, 0.0);
     for i in 0..f.len() {
         let v = (f[i] / rs[i]).abs();
-        if !(v <= best.1) {
+        if v > best.1 || v.is_nan() {
             best = (i, v);
         }
     }
@@ -133,10 +133,11 @@ pub(crate) fn damped_newton<S: NewtonSystem>(
         });
     }
     for it in 0..opts.max_iters {
-        sys.jacobian(z, jac).map_err(|e| SolverError::ResidualFailure {
-            t,
-            message: format!("Jacobian evaluation failed: {e}"),
-        })?;
+        sys.jacobian(z, jac)
+            .map_err(|e| SolverError::ResidualFailure {
+                t,
+                message: format!("Jacobian evaluation failed: {e}"),
+            })?;
         if it == 0 {
             let p = sys.pattern();
             rs.fill(0.0);
@@ -147,7 +148,7 @@ pub(crate) fn damped_newton<S: NewtonSystem>(
                 }
             }
             for r in rs.iter_mut() {
-                if !(*r > 0.0) || !r.is_finite() {
+                if r.is_nan() || *r <= 0.0 || !r.is_finite() {
                     *r = 1.0;
                 }
             }
@@ -177,7 +178,12 @@ pub(crate) fn damped_newton<S: NewtonSystem>(
             });
         }
         let step = wrms(&dx, w);
-        let phi0: f64 = f.iter().zip(&rs).map(|(a, r)| (a / r) * (a / r)).sum::<f64>() * 0.5;
+        let phi0: f64 = f
+            .iter()
+            .zip(&rs)
+            .map(|(a, r)| (a / r) * (a / r))
+            .sum::<f64>()
+            * 0.5;
         let mut lambda = 1.0f64;
         loop {
             for i in 0..n {
@@ -186,19 +192,34 @@ pub(crate) fn damped_newton<S: NewtonSystem>(
             nres += 1;
             let ok = sys.residual(&zt, &mut ft).is_ok() && ft.iter().all(|v| v.is_finite());
             if ok {
-                let phi1: f64 = ft.iter().zip(&rs).map(|(a, r)| (a / r) * (a / r)).sum::<f64>() * 0.5;
+                let phi1: f64 = ft
+                    .iter()
+                    .zip(&rs)
+                    .map(|(a, r)| (a / r) * (a / r))
+                    .sum::<f64>()
+                    * 0.5;
                 if phi1 <= (1.0 - 2e-4 * lambda) * phi0 || step * lambda <= opts.step_tol {
                     break;
                 }
                 // Quadratic backtracking, safeguarded to [0.1, 0.5] lambda.
                 let denom = 2.0 * (phi1 - phi0 + 2.0 * lambda * phi0);
-                let lq = if denom > 0.0 { 2.0 * phi0 * lambda * lambda / denom } else { 0.5 * lambda };
+                let lq = if denom > 0.0 {
+                    2.0 * phi0 * lambda * lambda / denom
+                } else {
+                    0.5 * lambda
+                };
                 lambda = lq.clamp(0.1 * lambda, 0.5 * lambda);
             } else {
                 lambda *= 0.25;
             }
             if lambda < opts.min_damping {
-                return Err(fail("line search failed (no decrease of the residual along the Newton direction)".into(), it + 1, &f, &rs));
+                return Err(fail(
+                    "line search failed (no decrease of the residual along the Newton direction)"
+                        .into(),
+                    it + 1,
+                    &f,
+                    &rs,
+                ));
             }
         }
         z.copy_from_slice(&zt);
@@ -212,7 +233,12 @@ pub(crate) fn damped_newton<S: NewtonSystem>(
             });
         }
     }
-    Err(fail(format!("no convergence in {} iterations", opts.max_iters), opts.max_iters, &f, &rs))
+    Err(fail(
+        format!("no convergence in {} iterations", opts.max_iters),
+        opts.max_iters,
+        &f,
+        &rs,
+    ))
 }
 
 struct SteadyAdapter<'a, P: DaeProblem> {
@@ -258,7 +284,11 @@ fn weights(x: &[f64], nominal: &[f64], opts: &NewtonOptions) -> Vec<f64> {
         .collect()
 }
 
-fn prepare(pattern: &Sparsity, n: usize, opts: &NewtonOptions) -> Result<LinearSolver, SolverError> {
+fn prepare(
+    pattern: &Sparsity,
+    n: usize,
+    opts: &NewtonOptions,
+) -> Result<LinearSolver, SolverError> {
     if pattern.n != n {
         return Err(SolverError::InvalidPattern(format!(
             "pattern dimension {} differs from problem size {n}",

@@ -133,7 +133,10 @@ impl Sparsity {
             }
             for k in a..b {
                 if self.row_idx[k] >= self.n {
-                    return Err(format!("row index {} out of range in column {j}", self.row_idx[k]));
+                    return Err(format!(
+                        "row index {} out of range in column {j}",
+                        self.row_idx[k]
+                    ));
                 }
                 if k > a && self.row_idx[k] <= self.row_idx[k - 1] {
                     return Err(format!("row indices of column {j} not strictly increasing"));

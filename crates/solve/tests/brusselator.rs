@@ -26,14 +26,21 @@ fn brusselator_n20_matches_radau_reference() {
             o.linear_solver = kind;
             let (y, st) = run(brusselator1d::setup(20), o);
             let e = max_abs_err(&y, &r);
-            eprintln!("bruss N=20 rtol {rtol:e} {kind:?}: err {e:e} steps {}", st.steps);
+            eprintln!(
+                "bruss N=20 rtol {rtol:e} {kind:?}: err {e:e} steps {}",
+                st.steps
+            );
             if kind == LinearSolverKind::Sparse {
                 errs.push(e);
             }
         }
     }
     assert!(errs[1] <= 1e-4, "rtol 1e-6 error {:e}", errs[1]);
-    assert!(errs[0] / errs[2] >= 100.0, "error ratio {}", errs[0] / errs[2]);
+    assert!(
+        errs[0] / errs[2] >= 100.0,
+        "error ratio {}",
+        errs[0] / errs[2]
+    );
 }
 
 #[test]
@@ -52,7 +59,11 @@ fn brusselator_n10000_runs_and_stays_bounded() {
         let i = pos.floor() as usize;
         let w = pos - i as f64;
         let u = (1.0 - w) * y[2 * i] + w * y[2 * i + 2];
-        assert!((u - r[2 * k]).abs() < 0.05, "u at x={x}: {u} vs coarse {}", r[2 * k]);
+        assert!(
+            (u - r[2 * k]).abs() < 0.05,
+            "u at x={x}: {u} vs coarse {}",
+            r[2 * k]
+        );
     }
     assert!(st.steps < 2000);
 }

@@ -1,13 +1,22 @@
 //! Event location: bouncing ball impact times (analytic) and threshold crossings in both directions.
 
 use t2t_solve::problems::bouncing_ball;
-use t2t_solve::{DaeProblem, Direction, Integrator, Options, Outcome, ResidualError, Sparsity, VarKind};
+use t2t_solve::{
+    DaeProblem, Direction, Integrator, Options, Outcome, ResidualError, Sparsity, VarKind,
+};
 
 #[test]
 fn bouncing_ball_hits_ground_at_analytic_times() {
     let s = bouncing_ball::setup();
     let exact = s.problem.impact_times(1.0, 6);
-    let mut sim = Integrator::new(s.problem, 0.0, &s.y0, &s.yp0, Options::with_tolerances(1e-10, 1e-12)).unwrap();
+    let mut sim = Integrator::new(
+        s.problem,
+        0.0,
+        &s.y0,
+        &s.yp0,
+        Options::with_tolerances(1e-10, 1e-12),
+    )
+    .unwrap();
     let mut hits = Vec::new();
     while hits.len() < exact.len() {
         match sim.advance(10.0).unwrap() {
@@ -45,21 +54,40 @@ impl DaeProblem for Sine {
     fn var_kinds(&self, k: &mut [VarKind]) {
         k[0] = VarKind::Differential;
     }
-    fn residual(&mut self, t: f64, _y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        t: f64,
+        _y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         r[0] = yp[0] - t.cos();
         Ok(())
     }
     fn jacobian_pattern(&self) -> Sparsity {
         Sparsity::dense(1)
     }
-    fn jacobian(&mut self, _t: f64, _y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
         v[0] = cj;
         Ok(())
     }
     fn num_events(&self) -> usize {
         1
     }
-    fn events(&mut self, _t: f64, y: &[f64], _yp: &[f64], g: &mut [f64]) -> Result<(), ResidualError> {
+    fn events(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        _yp: &[f64],
+        g: &mut [f64],
+    ) -> Result<(), ResidualError> {
         g[0] = y[0] - 0.5;
         Ok(())
     }
@@ -69,7 +97,14 @@ impl DaeProblem for Sine {
 }
 
 fn crossings(dir: Direction, outputs: &[f64]) -> Vec<(f64, bool)> {
-    let mut sim = Integrator::new(Sine { dir }, 0.0, &[0.0], &[1.0], Options::with_tolerances(1e-9, 1e-11)).unwrap();
+    let mut sim = Integrator::new(
+        Sine { dir },
+        0.0,
+        &[0.0],
+        &[1.0],
+        Options::with_tolerances(1e-9, 1e-11),
+    )
+    .unwrap();
     let mut found = Vec::new();
     let mut k = 0;
     while k < outputs.len() {
@@ -110,7 +145,16 @@ fn threshold_crossings_reported_once_each_with_direction() {
 fn stop_time_and_one_step_mode() {
     let mut o = Options::with_tolerances(1e-8, 1e-10);
     o.tstop = Some(1.0);
-    let mut sim = Integrator::new(Sine { dir: Direction::Both }, 0.0, &[0.0], &[1.0], o).unwrap();
+    let mut sim = Integrator::new(
+        Sine {
+            dir: Direction::Both,
+        },
+        0.0,
+        &[0.0],
+        &[1.0],
+        o,
+    )
+    .unwrap();
     let mut last = 0.0;
     let mut steps = 0;
     loop {

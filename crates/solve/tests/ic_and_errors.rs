@@ -2,7 +2,8 @@
 
 use t2t_solve::problems::{akzo_nobel, robertson};
 use t2t_solve::{
-    steady_state, DaeProblem, Integrator, NewtonOptions, Options, ResidualError, SolverError, Sparsity, VarKind,
+    steady_state, DaeProblem, Integrator, NewtonOptions, Options, ResidualError, SolverError,
+    Sparsity, VarKind,
 };
 
 #[test]
@@ -18,13 +19,25 @@ fn calc_ic_computes_algebraic_values_and_derivatives() {
     let (y, yp) = sim.current_state();
     for i in 0..5 {
         assert_eq!(y[i], s.y0[i]);
-        assert!((yp[i] - s.yp0[i]).abs() <= 1e-10 * (1.0 + s.yp0[i].abs()), "yp[{i}] {} vs {}", yp[i], s.yp0[i]);
+        assert!(
+            (yp[i] - s.yp0[i]).abs() <= 1e-10 * (1.0 + s.yp0[i].abs()),
+            "yp[{i}] {} vs {}",
+            yp[i],
+            s.yp0[i]
+        );
     }
     assert!((y[5] - s.y0[5]).abs() < 1e-12, "y6 = {}", y[5]);
     assert!(rep.iterations <= 10);
     // Robertson: y3 from the algebraic constraint.
     let r = robertson::setup();
-    let mut sim = Integrator::new(r.problem, 0.0, &[1.0, 0.0, 0.3], &[0.0; 3], Options::default()).unwrap();
+    let mut sim = Integrator::new(
+        r.problem,
+        0.0,
+        &[1.0, 0.0, 0.3],
+        &[0.0; 3],
+        Options::default(),
+    )
+    .unwrap();
     sim.calc_ic().unwrap();
     let (y, yp) = sim.current_state();
     assert!(y[2].abs() < 1e-14);
@@ -40,7 +53,13 @@ impl DaeProblem for Quad {
     fn var_kinds(&self, k: &mut [VarKind]) {
         k.fill(VarKind::Differential);
     }
-    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         if y[0] < 0.0 {
             return Err(ResidualError::Recoverable("x < 0".into()));
         }
@@ -51,7 +70,14 @@ impl DaeProblem for Quad {
     fn jacobian_pattern(&self) -> Sparsity {
         Sparsity::from_entries(2, &[(0, 0), (1, 0), (1, 1)])
     }
-    fn jacobian(&mut self, _t: f64, y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
         v[0] = 2.0 * y[0] + cj;
         v[1] = -1.0;
         v[2] = 2.0 + cj;
@@ -63,7 +89,10 @@ impl DaeProblem for Quad {
 fn steady_state_damped_newton() {
     let mut y = [50.0, 0.0];
     let rep = steady_state(&mut Quad, 0.0, &mut y, &NewtonOptions::default()).unwrap();
-    assert!((y[0] - 2.0).abs() < 1e-12 && (y[1] - 1.0).abs() < 1e-12, "{y:?} {rep:?}");
+    assert!(
+        (y[0] - 2.0).abs() < 1e-12 && (y[1] - 1.0).abs() < 1e-12,
+        "{y:?} {rep:?}"
+    );
     // A singular Jacobian names the variable: x starts at 0 where d(x^2)/dx = 0 ... use a
     // problem whose column is identically zero instead.
     struct Sing;
@@ -74,7 +103,13 @@ fn steady_state_damped_newton() {
         fn var_kinds(&self, k: &mut [VarKind]) {
             k.fill(VarKind::Algebraic);
         }
-        fn residual(&mut self, _t: f64, y: &[f64], _yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+        fn residual(
+            &mut self,
+            _t: f64,
+            y: &[f64],
+            _yp: &[f64],
+            r: &mut [f64],
+        ) -> Result<(), ResidualError> {
             r[0] = y[0] - 1.0;
             r[1] = y[0] + 2.0;
             Ok(())
@@ -82,7 +117,14 @@ fn steady_state_damped_newton() {
         fn jacobian_pattern(&self) -> Sparsity {
             Sparsity::dense(2)
         }
-        fn jacobian(&mut self, _t: f64, _y: &[f64], _yp: &[f64], _cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+        fn jacobian(
+            &mut self,
+            _t: f64,
+            _y: &[f64],
+            _yp: &[f64],
+            _cj: f64,
+            v: &mut [f64],
+        ) -> Result<(), ResidualError> {
             v.copy_from_slice(&[1.0, 1.0, 0.0, 0.0]);
             Ok(())
         }
@@ -97,35 +139,79 @@ fn steady_state_damped_newton() {
 #[test]
 fn bad_inputs_give_typed_errors() {
     let r = robertson::setup();
-    let e = Integrator::new(r.problem.clone(), 0.0, &[1.0, 0.0], &r.yp0, Options::default()).err().unwrap();
+    let e = Integrator::new(
+        r.problem.clone(),
+        0.0,
+        &[1.0, 0.0],
+        &r.yp0,
+        Options::default(),
+    )
+    .err()
+    .unwrap();
     assert!(matches!(e, SolverError::InvalidInput(_)), "{e}");
-    let mut o = Options::default();
-    o.atol = vec![1e-8; 2].into();
-    let e = Integrator::new(r.problem.clone(), 0.0, &r.y0, &r.yp0, o).err().unwrap();
+    let o = Options {
+        atol: vec![1e-8; 2].into(),
+        ..Options::default()
+    };
+    let e = Integrator::new(r.problem.clone(), 0.0, &r.y0, &r.yp0, o)
+        .err()
+        .unwrap();
     assert!(matches!(e, SolverError::InvalidInput(_)), "{e}");
-    let mut sim = Integrator::new(r.problem.clone(), 0.0, &r.y0, &r.yp0, Options::default()).unwrap();
-    assert!(matches!(sim.advance(-1.0), Err(SolverError::InvalidInput(_))));
-    assert!(matches!(sim.advance(f64::NAN), Err(SolverError::InvalidInput(_))));
-    assert!(matches!(sim.reinit(0.0, &[1.0], &[0.0]), Err(SolverError::InvalidInput(_))));
+    let mut sim =
+        Integrator::new(r.problem.clone(), 0.0, &r.y0, &r.yp0, Options::default()).unwrap();
+    assert!(matches!(
+        sim.advance(-1.0),
+        Err(SolverError::InvalidInput(_))
+    ));
+    assert!(matches!(
+        sim.advance(f64::NAN),
+        Err(SolverError::InvalidInput(_))
+    ));
+    assert!(matches!(
+        sim.reinit(0.0, &[1.0], &[0.0]),
+        Err(SolverError::InvalidInput(_))
+    ));
     let mut y = [0.0; 3];
-    assert!(matches!(sim.interpolate(0.0, &mut y[..2], &mut [0.0; 3]), Err(SolverError::InvalidInput(_))));
+    assert!(matches!(
+        sim.interpolate(0.0, &mut y[..2], &mut [0.0; 3]),
+        Err(SolverError::InvalidInput(_))
+    ));
     struct BadPattern;
     impl DaeProblem for BadPattern {
         fn size(&self) -> usize {
             2
         }
         fn var_kinds(&self, _k: &mut [VarKind]) {}
-        fn residual(&mut self, _t: f64, _y: &[f64], _yp: &[f64], _r: &mut [f64]) -> Result<(), ResidualError> {
+        fn residual(
+            &mut self,
+            _t: f64,
+            _y: &[f64],
+            _yp: &[f64],
+            _r: &mut [f64],
+        ) -> Result<(), ResidualError> {
             Ok(())
         }
         fn jacobian_pattern(&self) -> Sparsity {
-            Sparsity { n: 2, col_ptr: vec![0, 2, 1], row_idx: vec![0] }
+            Sparsity {
+                n: 2,
+                col_ptr: vec![0, 2, 1],
+                row_idx: vec![0],
+            }
         }
-        fn jacobian(&mut self, _t: f64, _y: &[f64], _yp: &[f64], _cj: f64, _v: &mut [f64]) -> Result<(), ResidualError> {
+        fn jacobian(
+            &mut self,
+            _t: f64,
+            _y: &[f64],
+            _yp: &[f64],
+            _cj: f64,
+            _v: &mut [f64],
+        ) -> Result<(), ResidualError> {
             Ok(())
         }
     }
-    let e = Integrator::new(BadPattern, 0.0, &[0.0; 2], &[0.0; 2], Options::default()).err().unwrap();
+    let e = Integrator::new(BadPattern, 0.0, &[0.0; 2], &[0.0; 2], Options::default())
+        .err()
+        .unwrap();
     assert!(matches!(e, SolverError::InvalidPattern(_)), "{e}");
 }
 
@@ -141,9 +227,17 @@ impl DaeProblem for Failing {
     fn var_kinds(&self, k: &mut [VarKind]) {
         k[0] = VarKind::Differential;
     }
-    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         if self.unrecoverable && y[0] < 0.5 {
-            return Err(ResidualError::Unrecoverable("model asserted y >= 0.5".into()));
+            return Err(ResidualError::Unrecoverable(
+                "model asserted y >= 0.5".into(),
+            ));
         }
         if y[0] < 0.0 {
             return Err(ResidualError::Recoverable("sqrt of negative".into()));
@@ -154,7 +248,14 @@ impl DaeProblem for Failing {
     fn jacobian_pattern(&self) -> Sparsity {
         Sparsity::dense(1)
     }
-    fn jacobian(&mut self, _t: f64, y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
         v[0] = cj + 0.5 / y[0].max(1e-300).sqrt();
         Ok(())
     }
@@ -162,7 +263,16 @@ impl DaeProblem for Failing {
 
 #[test]
 fn residual_failures_are_reported_or_recovered() {
-    let mut sim = Integrator::new(Failing { unrecoverable: true }, 0.0, &[1.0], &[-1.0], Options::default()).unwrap();
+    let mut sim = Integrator::new(
+        Failing {
+            unrecoverable: true,
+        },
+        0.0,
+        &[1.0],
+        &[-1.0],
+        Options::default(),
+    )
+    .unwrap();
     match sim.advance(10.0) {
         Err(SolverError::ResidualFailure { t, message }) => {
             assert!(t > 0.0 && message.contains("asserted"));
@@ -170,7 +280,16 @@ fn residual_failures_are_reported_or_recovered() {
         other => panic!("{other:?}"),
     }
     // Recoverable: y = (1 - t/2)^2 reaches 0 at t = 2; the solver cuts steps near the domain edge.
-    let mut sim = Integrator::new(Failing { unrecoverable: false }, 0.0, &[1.0], &[-1.0], Options::with_tolerances(1e-8, 1e-10)).unwrap();
+    let mut sim = Integrator::new(
+        Failing {
+            unrecoverable: false,
+        },
+        0.0,
+        &[1.0],
+        &[-1.0],
+        Options::with_tolerances(1e-8, 1e-10),
+    )
+    .unwrap();
     sim.advance(1.5).unwrap();
     let y = sim.solution().1[0];
     assert!((y - 0.0625).abs() < 1e-6, "{y}");

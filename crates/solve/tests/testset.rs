@@ -29,7 +29,11 @@ fn robertson_dae_to_1e11() {
     let (y8, _) = run(robertson::setup(), rober_opts(1e-8));
     let (e4, e8) = (max_abs_err(&y4, &r), max_abs_err(&y8, &r));
     eprintln!("robertson e4 {e4:e} e8 {e8:e}");
-    assert!(e4 / e8 >= 100.0, "error ratio 1e-4 -> 1e-8 only {}", e4 / e8);
+    assert!(
+        e4 / e8 >= 100.0,
+        "error ratio 1e-4 -> 1e-8 only {}",
+        e4 / e8
+    );
 }
 
 #[test]
@@ -50,12 +54,21 @@ fn hires_reference() {
 fn transistor_amplifier_reference() {
     let r = transistor_amplifier::REFERENCE;
     // As in the Test Set runs: atol = rtol.
-    let (y, st) = run(transistor_amplifier::setup(), Options::with_tolerances(1e-6, 1e-6));
+    let (y, st) = run(
+        transistor_amplifier::setup(),
+        Options::with_tolerances(1e-6, 1e-6),
+    );
     let d = min_digits(&y, &r);
     eprintln!("transamp rtol 1e-6: digits {d:.2} {st:?}");
     assert!(d >= 4.0, "only {d:.2} significant digits");
-    let (y4, _) = run(transistor_amplifier::setup(), Options::with_tolerances(1e-4, 1e-4));
-    let (y8, _) = run(transistor_amplifier::setup(), Options::with_tolerances(1e-8, 1e-8));
+    let (y4, _) = run(
+        transistor_amplifier::setup(),
+        Options::with_tolerances(1e-4, 1e-4),
+    );
+    let (y8, _) = run(
+        transistor_amplifier::setup(),
+        Options::with_tolerances(1e-8, 1e-8),
+    );
     let (e4, e8) = (max_abs_err(&y4, &r), max_abs_err(&y8, &r));
     eprintln!("transamp e4 {e4:e} e8 {e8:e}");
     assert!(e4 / e8 >= 100.0, "error ratio {}", e4 / e8);

@@ -32,8 +32,11 @@ pub struct AkzoNobel;
 
 /// The right-hand side (f1..f5 and the algebraic f6 = Ks y1 y4 - y6).
 pub fn rhs(y: &[f64], f: &mut [f64]) -> Result<(), ResidualError> {
-    if !(y[1] >= 0.0) {
-        return Err(ResidualError::Recoverable(format!("sqrt of negative y2 = {}", y[1])));
+    if y[1].is_nan() || y[1] < 0.0 {
+        return Err(ResidualError::Recoverable(format!(
+            "sqrt of negative y2 = {}",
+            y[1]
+        )));
     }
     let s = y[1].sqrt();
     let r1 = K1 * y[0].powi(4) * s;
@@ -59,7 +62,13 @@ impl DaeProblem for AkzoNobel {
         k.fill(VarKind::Differential);
         k[5] = VarKind::Algebraic;
     }
-    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         rhs(y, r)?;
         for i in 0..5 {
             r[i] = yp[i] - r[i];
@@ -69,17 +78,41 @@ impl DaeProblem for AkzoNobel {
     fn jacobian_pattern(&self) -> Sparsity {
         Sparsity::dense(6)
     }
-    fn jacobian(&mut self, _t: f64, y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
-        if !(y[1] > 0.0) {
-            return Err(ResidualError::Recoverable(format!("Jacobian needs y2 > 0, got {}", y[1])));
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
+        if y[1].is_nan() || y[1] <= 0.0 {
+            return Err(ResidualError::Recoverable(format!(
+                "Jacobian needs y2 > 0, got {}",
+                y[1]
+            )));
         }
         let s = y[1].sqrt();
         // Rate derivatives d r_k / d y_j.
-        let dr1 = [4.0 * K1 * y[0].powi(3) * s, 0.5 * K1 * y[0].powi(4) / s, 0.0, 0.0, 0.0, 0.0];
+        let dr1 = [
+            4.0 * K1 * y[0].powi(3) * s,
+            0.5 * K1 * y[0].powi(4) / s,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ];
         let dr2 = [0.0, 0.0, K2 * y[3], K2 * y[2], 0.0, 0.0];
         let dr3 = [K2 / KBIG * y[4], 0.0, 0.0, 0.0, K2 / KBIG * y[0], 0.0];
         let dr4 = [K3 * y[3] * y[3], 0.0, 0.0, 2.0 * K3 * y[0] * y[3], 0.0, 0.0];
-        let dr5 = [0.0, 0.5 * K4 * y[5] * y[5] / s, 0.0, 0.0, 0.0, 2.0 * K4 * y[5] * s];
+        let dr5 = [
+            0.0,
+            0.5 * K4 * y[5] * y[5] / s,
+            0.0,
+            0.0,
+            0.0,
+            2.0 * K4 * y[5] * s,
+        ];
         let mut a = [[0.0; 8]; 8];
         for j in 0..6 {
             let df = [

@@ -46,7 +46,13 @@ impl DaeProblem for BouncingBall {
     fn var_kinds(&self, k: &mut [VarKind]) {
         k.fill(VarKind::Differential);
     }
-    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         r[0] = yp[0] - y[1];
         r[1] = yp[1] + self.gravity;
         Ok(())
@@ -54,14 +60,27 @@ impl DaeProblem for BouncingBall {
     fn jacobian_pattern(&self) -> Sparsity {
         Sparsity::dense(2)
     }
-    fn jacobian(&mut self, _t: f64, _y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
         v.copy_from_slice(&[cj, 0.0, -1.0, cj]);
         Ok(())
     }
     fn num_events(&self) -> usize {
         1
     }
-    fn events(&mut self, _t: f64, y: &[f64], _yp: &[f64], g: &mut [f64]) -> Result<(), ResidualError> {
+    fn events(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        _yp: &[f64],
+        g: &mut [f64],
+    ) -> Result<(), ResidualError> {
         g[0] = y[0];
         Ok(())
     }

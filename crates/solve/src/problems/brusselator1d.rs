@@ -34,8 +34,16 @@ impl Brusselator1d {
         for i in 0..n {
             let u = y[2 * i];
             let v = y[2 * i + 1];
-            let (ul, vl) = if i == 0 { (1.0, 3.0) } else { (y[2 * i - 2], y[2 * i - 1]) };
-            let (ur, vr) = if i + 1 == n { (1.0, 3.0) } else { (y[2 * i + 2], y[2 * i + 3]) };
+            let (ul, vl) = if i == 0 {
+                (1.0, 3.0)
+            } else {
+                (y[2 * i - 2], y[2 * i - 1])
+            };
+            let (ur, vr) = if i + 1 == n {
+                (1.0, 3.0)
+            } else {
+                (y[2 * i + 2], y[2 * i + 3])
+            };
             let uuv = u * u * v;
             f[2 * i] = 1.0 + uuv - 4.0 * u + c * (ul - 2.0 * u + ur);
             f[2 * i + 1] = 3.0 * u - uuv + c * (vl - 2.0 * v + vr);
@@ -50,14 +58,28 @@ impl DaeProblem for Brusselator1d {
     fn var_kinds(&self, k: &mut [VarKind]) {
         k.fill(VarKind::Differential);
     }
-    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         let n = self.n_points;
         let c = self.c;
         for i in 0..n {
             let u = y[2 * i];
             let v = y[2 * i + 1];
-            let (ul, vl) = if i == 0 { (1.0, 3.0) } else { (y[2 * i - 2], y[2 * i - 1]) };
-            let (ur, vr) = if i + 1 == n { (1.0, 3.0) } else { (y[2 * i + 2], y[2 * i + 3]) };
+            let (ul, vl) = if i == 0 {
+                (1.0, 3.0)
+            } else {
+                (y[2 * i - 2], y[2 * i - 1])
+            };
+            let (ur, vr) = if i + 1 == n {
+                (1.0, 3.0)
+            } else {
+                (y[2 * i + 2], y[2 * i + 3])
+            };
             let uuv = u * u * v;
             r[2 * i] = yp[2 * i] - (1.0 + uuv - 4.0 * u + c * (ul - 2.0 * u + ur));
             r[2 * i + 1] = yp[2 * i + 1] - (3.0 * u - uuv + c * (vl - 2.0 * v + vr));
@@ -97,7 +119,14 @@ impl DaeProblem for Brusselator1d {
             row_idx,
         }
     }
-    fn jacobian(&mut self, _t: f64, y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
         let n = self.n_points;
         let c = self.c;
         let mut k = 0;

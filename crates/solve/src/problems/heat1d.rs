@@ -38,7 +38,13 @@ impl Heat1d {
         let h = 1.0 / (self.n_interior as f64 + 1.0);
         let d = (-self.lambda() * t).exp();
         (0..m)
-            .map(|j| if j == 0 || j == m - 1 { 0.0 } else { d * (PI * j as f64 * h).sin() })
+            .map(|j| {
+                if j == 0 || j == m - 1 {
+                    0.0
+                } else {
+                    d * (PI * j as f64 * h).sin()
+                }
+            })
             .collect()
     }
 }
@@ -53,7 +59,13 @@ impl DaeProblem for Heat1d {
         k[0] = VarKind::Algebraic;
         k[m - 1] = VarKind::Algebraic;
     }
-    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         let m = y.len();
         r[0] = y[0];
         r[m - 1] = y[m - 1];
@@ -75,7 +87,14 @@ impl DaeProblem for Heat1d {
         }
         Sparsity::from_entries(m, &e)
     }
-    fn jacobian(&mut self, _t: f64, _y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
         // Column j holds rows j-1 (if interior), j, j+1 (if interior), in increasing order.
         let m = self.size();
         let c = self.inv_h2;
@@ -85,7 +104,11 @@ impl DaeProblem for Heat1d {
                 v[k] = -c; // row j-1 interior
                 k += 1;
             }
-            v[k] = if j == 0 || j == m - 1 { 1.0 } else { 2.0 * c + cj };
+            v[k] = if j == 0 || j == m - 1 {
+                1.0
+            } else {
+                2.0 * c + cj
+            };
             k += 1;
             if j + 2 < m {
                 v[k] = -c; // row j+1 interior

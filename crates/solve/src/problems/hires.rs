@@ -39,7 +39,13 @@ impl DaeProblem for Hires {
     fn var_kinds(&self, k: &mut [VarKind]) {
         k.fill(VarKind::Differential);
     }
-    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         rhs(y, r);
         for i in 0..8 {
             r[i] = yp[i] - r[i];
@@ -49,7 +55,14 @@ impl DaeProblem for Hires {
     fn jacobian_pattern(&self) -> Sparsity {
         Sparsity::dense(8)
     }
-    fn jacobian(&mut self, _t: f64, y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
         let mut a = [[0.0; 8]; 8];
         a[0][0] = -1.71;
         a[0][1] = 0.43;

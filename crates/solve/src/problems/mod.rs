@@ -6,6 +6,9 @@
 //! <https://archimede.uniba.it/~testset/>) for Robertson, HIRES, the transistor amplifier and
 //! Akzo Nobel; the scalable heat and Brusselator problems are defined in `docs/solver.md`.
 
+// Reference values are quoted with all published digits.
+#![allow(clippy::excessive_precision)]
+
 pub mod akzo_nobel;
 pub mod bouncing_ball;
 pub mod brusselator1d;

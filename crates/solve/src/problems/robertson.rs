@@ -7,7 +7,11 @@ use super::Setup;
 use crate::problem::{DaeProblem, ResidualError, Sparsity, VarKind};
 
 /// Reference solution at t = 1e11 (Test Set for IVP Solvers, ROBER).
-pub const REFERENCE_1E11: [f64; 3] = [0.2083340149701255e-07, 0.8333360770334713e-13, 0.9999999791665050];
+pub const REFERENCE_1E11: [f64; 3] = [
+    0.2083340149701255e-07,
+    0.8333360770334713e-13,
+    0.9999999791665050,
+];
 
 /// The Robertson DAE (n = 3, y3 algebraic).
 #[derive(Clone, Debug, Default)]
@@ -18,9 +22,19 @@ impl DaeProblem for Robertson {
         3
     }
     fn var_kinds(&self, k: &mut [VarKind]) {
-        k.copy_from_slice(&[VarKind::Differential, VarKind::Differential, VarKind::Algebraic]);
+        k.copy_from_slice(&[
+            VarKind::Differential,
+            VarKind::Differential,
+            VarKind::Algebraic,
+        ]);
     }
-    fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         r[0] = yp[0] + 0.04 * y[0] - 1e4 * y[1] * y[2];
         r[1] = yp[1] - 0.04 * y[0] + 1e4 * y[1] * y[2] + 3e7 * y[1] * y[1];
         r[2] = y[0] + y[1] + y[2] - 1.0;
@@ -29,7 +43,14 @@ impl DaeProblem for Robertson {
     fn jacobian_pattern(&self) -> Sparsity {
         Sparsity::dense(3)
     }
-    fn jacobian(&mut self, _t: f64, y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
         // Column-major dense 3x3.
         v[0] = 0.04 + cj;
         v[1] = -0.04;

@@ -36,7 +36,9 @@ fn ue(t: f64) -> f64 {
 fn check(y: &[f64]) -> Result<(), ResidualError> {
     // As in transamp.F: the exponential is not evaluated for arguments above 300.
     if (y[1] - y[2]) / UF > 300.0 || (y[4] - y[5]) / UF > 300.0 {
-        return Err(ResidualError::Recoverable("transistor exponent above 300".into()));
+        return Err(ResidualError::Recoverable(
+            "transistor exponent above 300".into(),
+        ));
     }
     Ok(())
 }
@@ -73,7 +75,13 @@ impl DaeProblem for TransistorAmplifier {
     fn var_kinds(&self, k: &mut [VarKind]) {
         k.fill(VarKind::Differential);
     }
-    fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> Result<(), ResidualError> {
+    fn residual(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
         check(y)?;
         let mut f = [0.0; 8];
         rhs(t, y, &mut f);
@@ -86,7 +94,14 @@ impl DaeProblem for TransistorAmplifier {
     fn jacobian_pattern(&self) -> Sparsity {
         Sparsity::dense(8)
     }
-    fn jacobian(&mut self, _t: f64, y: &[f64], _yp: &[f64], cj: f64, v: &mut [f64]) -> Result<(), ResidualError> {
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
         check(y)?;
         let d23 = BETA / UF * ((y[1] - y[2]) / UF).exp();
         let d56 = BETA / UF * ((y[4] - y[5]) / UF).exp();

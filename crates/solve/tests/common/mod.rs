@@ -7,7 +7,8 @@ use t2t_solve::{DaeProblem, Integrator, Options, Outcome, Stats};
 /// Integrates a setup to its end time and returns the final state and statistics.
 pub fn run<P: DaeProblem>(setup: Setup<P>, opts: Options) -> (Vec<f64>, Stats) {
     let t_end = setup.t_end;
-    let mut sim = Integrator::new(setup.problem, setup.t0, &setup.y0, &setup.yp0, opts).expect("setup");
+    let mut sim =
+        Integrator::new(setup.problem, setup.t0, &setup.y0, &setup.yp0, opts).expect("setup");
     match sim.advance(t_end).expect("integration") {
         Outcome::Reached(t) => assert_eq!(t, t_end),
         o => panic!("unexpected outcome {o:?}"),
@@ -17,7 +18,10 @@ pub fn run<P: DaeProblem>(setup: Setup<P>, opts: Options) -> (Vec<f64>, Stats) {
 
 /// Max over components of |y - r|.
 pub fn max_abs_err(y: &[f64], r: &[f64]) -> f64 {
-    y.iter().zip(r).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    y.iter()
+        .zip(r)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Minimum number of significant correct digits over components: -log10(|y - r| / |r|).
