@@ -71,20 +71,19 @@ impl SignedUnionFind {
     }
 }
 
-fn score(
-    m: &FlatModel,
-    s: usize,
-) -> (
+type Score = (
     u8,
     u8,
     u8,
     u8,
     std::cmp::Reverse<usize>,
     std::cmp::Reverse<usize>,
-) {
+);
+
+fn score(m: &FlatModel, is_port: &[bool], s: usize) -> Score {
     let info = &m.syms[s];
     let is_port_or_stream =
-        info.name.starts_with("inStream(") || info.name.matches('.').count() >= 2;
+        is_port.get(s).copied().unwrap_or(false) || info.name.starts_with("inStream(");
     (
         u8::from(info.der.is_some()),
         u8::from(info.attrs.fixed),
@@ -152,6 +151,12 @@ fn pattern(m: &mut FlatModel, r: ExprId) -> Option<Pattern> {
 /// When aliased variables carry conflicting fixed start values.
 pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, CompileError> {
     let n = m.syms.len();
+    let mut is_port = vec![false; n];
+    for p in &m.ports {
+        for v in &p.vars {
+            is_port[v.0 as usize] = true;
+        }
+    }
     let mut uf = SignedUnionFind::new(n);
     let mut bound: Vec<Option<ExprId>> = vec![None; n];
     let mut has_der: Vec<bool> = m.syms.iter().map(|s| s.der.is_some()).collect();
@@ -173,7 +178,7 @@ pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, Com
                 }
                 // ra = sa * s * sb * rb
                 let rel = sa * s * sb;
-                let (child, parent) = if score(m, ra) > score(m, rb) {
+                let (child, parent) = if score(m, &is_port, ra) > score(m, &is_port, rb) {
                     (rb, ra)
                 } else {
                     (ra, rb)

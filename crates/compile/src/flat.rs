@@ -205,7 +205,16 @@ impl Flattener {
                 .variables()
                 .iter()
                 .map(|v| {
-                    let attrs = VarAttrs::new(v.unit).nominal(v.nominal).doc(v.doc);
+                    // Potentials and stream values start at their nominal magnitude (a pressure of
+                    // 1 bar, 300 K...) so that first Newton iterations never see p = 0 or T = 0;
+                    // flows start at zero.
+                    let mut attrs = VarAttrs::new(v.unit).nominal(v.nominal).doc(v.doc);
+                    let physical_zero_invalid =
+                        matches!(p.domain, Domain::Gas | Domain::Liquid | Domain::Heat);
+                    if physical_zero_invalid && matches!(v.kind, VarKind::Across | VarKind::Stream)
+                    {
+                        attrs.start = Some(v.nominal);
+                    }
                     self.model
                         .add_sym(format!("{port_path}.{}", v.name), Role::Variable, attrs)
                 })

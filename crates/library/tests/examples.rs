@@ -153,7 +153,7 @@ fn examples_use_registered_components_correctly() {
 fn smoke_model_has_every_component() {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../models/examples/all_components_smoke.ron"
+        "/../../models/tests/ok/all_components_smoke.ron"
     );
     let text = std::fs::read_to_string(path).unwrap();
     for name in standard_registry().names() {

@@ -706,6 +706,14 @@ pub fn simulate(
                 let (_, y2, yp2) = sim.solution();
                 let (y2, yp2) = (y2.to_vec(), yp2.to_vec());
                 record(&mut results, t, &y2, &yp2, &rel);
+                // An event on an output time: the rows just written stand for that output.
+                while t_next <= t * (1.0 + 1e-14) && t < opts.stop_time {
+                    k += 1;
+                    t_next = (k as f64 * interval).min(opts.stop_time);
+                }
+                if t >= opts.stop_time * (1.0 - 1e-12) {
+                    break;
+                }
             }
             Err(e) => {
                 return outcome(
