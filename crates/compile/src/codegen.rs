@@ -96,6 +96,15 @@ pub struct CompiledModel {
     pub output_units: Vec<String>,
     /// Origin of each row.
     pub row_origin: Vec<EqOrigin>,
+    /// Initial equations (hold at the start time only): residual program, one output per
+    /// equation.
+    pub init_residual: Program,
+    /// Jacobian of the initial equations: outputs in the order of `init_entries`.
+    pub init_jacobian: Program,
+    /// `(row, access)` of each output of `init_jacobian`.
+    pub init_entries: Vec<(u32, Access)>,
+    /// Origin of each initial equation.
+    pub init_origin: Vec<EqOrigin>,
     /// Statistics.
     pub stats: CompileStats,
 }
@@ -233,6 +242,55 @@ pub fn generate(
     let outputs = Program::compile(&flat.arena, &output_exprs, &mut |s| slot_of(s), &relations)
         .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
 
+    // Initial equations, rewritten over the kept unknowns.
+    let init_roots: Vec<ExprId> = flat.initial_equations.iter().map(|e| e.residual).collect();
+    let init_res: Vec<ExprId> = flat.arena.substitute_many(&init_roots, &mut |s| {
+        replacement.get(s.0 as usize).copied().flatten()
+    });
+    let init_origin: Vec<EqOrigin> = flat
+        .initial_equations
+        .iter()
+        .map(|e| e.origin.clone())
+        .collect();
+    let mut init_entries = Vec::new();
+    let mut init_jac_exprs = Vec::new();
+    for (i, &r) in init_res.iter().enumerate() {
+        syms.clear();
+        flat.arena.symbols(r, &mut syms);
+        for &s in &syms {
+            let a = match dae.access.get(&s) {
+                Some(&a) => a,
+                None if param_slot.get(s.0 as usize).is_some_and(|&p| p != u32::MAX) => continue,
+                None => {
+                    return Err(CompileError::Initialization {
+                        message: format!(
+                            "initial equation `{}` uses `{}`, which is not an unknown of the simulated system",
+                            init_origin[i].text,
+                            flat.name_of(s)
+                        ),
+                        equations: vec![],
+                        variables: vec![flat.name_of(s)],
+                    })
+                }
+            };
+            let d = flat
+                .arena
+                .diff(r, s)
+                .map_err(|e| CompileError::Internal(e.to_string()))?;
+            init_entries.push((i as u32, a));
+            init_jac_exprs.push(d);
+        }
+    }
+    let init_residual = Program::compile(&flat.arena, &init_res, &mut |s| slot_of(s), &relations)
+        .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
+    let init_jacobian = Program::compile(
+        &flat.arena,
+        &init_jac_exprs,
+        &mut |s| slot_of(s),
+        &relations,
+    )
+    .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
+
     let names: Vec<String> = dae.columns.iter().map(|&s| flat.name_of(s)).collect();
     let y0: Vec<f64> = dae
         .columns
@@ -282,6 +340,10 @@ pub fn generate(
         output_names,
         output_units,
         row_origin,
+        init_residual,
+        init_jacobian,
+        init_entries,
+        init_origin,
         stats,
         dae,
     })
@@ -290,6 +352,8 @@ pub fn generate(
 /// Evaluation workspaces of a [`CompiledModel`], one per evaluating thread.
 #[derive(Clone, Debug)]
 pub struct Workspaces {
+    init_residual: Workspace,
+    init_jacobian: Workspace,
     residual: Workspace,
     jacobian: Workspace,
     indicators: Workspace,
@@ -306,6 +370,8 @@ impl CompiledModel {
     /// Fresh workspaces.
     pub fn workspaces(&self) -> Workspaces {
         Workspaces {
+            init_residual: self.init_residual.workspace(),
+            init_jacobian: self.init_jacobian.workspace(),
             residual: self.residual.workspace(),
             jacobian: self.jacobian.workspace(),
             indicators: self.indicators.workspace(),
@@ -366,6 +432,80 @@ impl CompiledModel {
         for (k, &p) in self.jac_yp_pos.iter().enumerate() {
             values[p as usize] += cj * ws.jac_out[ny + k];
         }
+    }
+
+    /// Evaluates the raw Jacobian outputs: the `dF/dy` entries (positions `jac_y_pos`) followed
+    /// by the `dF/dy'` entries (positions `jac_yp_pos`).
+    pub fn eval_jacobian_parts(
+        &self,
+        ws: &mut Workspaces,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        rel: Option<&[bool]>,
+        out: &mut [f64],
+    ) {
+        let banks: [&[f64]; 3] = [y, yp, &self.params];
+        self.jacobian.eval(
+            &mut ws.jacobian,
+            &EvalContext {
+                banks: &banks,
+                time: t,
+                relations: rel,
+            },
+            out,
+        );
+    }
+
+    /// `(row, column)` of a position in the CSC value array.
+    pub fn entry_at(&self, pos: usize) -> (usize, usize) {
+        let col = self.col_ptr.partition_point(|&p| p <= pos) - 1;
+        (self.row_idx[pos], col)
+    }
+
+    /// Evaluates the initial equations (one value per equation).
+    pub fn eval_init(
+        &self,
+        ws: &mut Workspaces,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        rel: Option<&[bool]>,
+        out: &mut [f64],
+    ) {
+        let banks: [&[f64]; 3] = [y, yp, &self.params];
+        self.init_residual.eval(
+            &mut ws.init_residual,
+            &EvalContext {
+                banks: &banks,
+                time: t,
+                relations: rel,
+            },
+            out,
+        );
+    }
+
+    /// Evaluates the partials of the initial equations, in the order of
+    /// [`CompiledModel::init_entries`].
+    pub fn eval_init_jacobian(
+        &self,
+        ws: &mut Workspaces,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        rel: Option<&[bool]>,
+        out: &mut [f64],
+    ) {
+        let banks: [&[f64]; 3] = [y, yp, &self.params];
+        self.init_jacobian.eval(
+            &mut ws.init_jacobian,
+            &EvalContext {
+                banks: &banks,
+                time: t,
+                relations: rel,
+            },
+            out,
+        );
     }
 
     /// Evaluates the event indicators.

@@ -28,6 +28,7 @@
 //!
 //! **Never:** contains modeling or numerical algorithms itself; those live in the stage crates.
 
+mod init;
 pub mod results;
 
 use std::fmt::Write as _;
@@ -609,9 +610,19 @@ pub fn simulate(
         .unwrap_or(opts.stop_time / 500.0);
     let mut ws = m.workspaces();
     let n = m.size();
-    let y0 = m.y0.clone();
-    let yp0 = vec![0.0; n];
     let mut relations = vec![false; m.relations.len()];
+    m.eval_relations(&mut ws, 0.0, &m.y0, &vec![0.0; n], &mut relations);
+    let (y0, yp0) = match init::initialize(m, &c.info.steady_state, &relations, 0.0) {
+        Ok(v) => v,
+        Err(e) => {
+            return outcome(
+                results,
+                SimStats::default(),
+                Some(format!("initialization failed at t = 0: {e}")),
+                false,
+            )
+        }
+    };
     m.eval_relations(&mut ws, 0.0, &y0, &yp0, &mut relations);
     let problem = Problem { m, ws, relations };
     let mut sopts = Options::with_tolerances(opts.rtol, opts.atol);
