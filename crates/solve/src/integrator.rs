@@ -545,7 +545,6 @@ impl<P: DaeProblem> Integrator<P> {
             }
             self.take_step()?;
             nsteps += 1;
-            self.set_ewt();
             if self.nrt > 0 {
                 let thi = if one_step || self.tn <= tout {
                     self.tn
@@ -849,15 +848,18 @@ impl<P: DaeProblem> Integrator<P> {
 
     fn predict(&mut self) {
         let kk = self.kk;
-        self.yy_pred.copy_from_slice(&self.phi[0]);
-        self.yp_pred.fill(0.0);
-        for j in 1..=kk {
-            let g = self.gamma[j];
-            let pj = &self.phi[j];
-            for ((y, yp), p) in self.yy_pred.iter_mut().zip(self.yp_pred.iter_mut()).zip(pj) {
-                *y += p;
-                *yp += g * p;
+        let phi = &self.phi;
+        let gamma = &self.gamma;
+        for i in 0..self.n {
+            let mut y = phi[0][i];
+            let mut yp = 0.0;
+            for j in 1..=kk {
+                let p = phi[j][i];
+                y += p;
+                yp += gamma[j] * p;
             }
+            self.yy_pred[i] = y;
+            self.yp_pred[i] = yp;
         }
     }
 
@@ -933,20 +935,15 @@ impl<P: DaeProblem> Integrator<P> {
                     Err(e) => return Err(NlsFail::Fatal(fail_residual(self.tn, e))),
                 }
                 self.stats.newton_iters += 1;
-                for d in self.delta.iter_mut() {
-                    *d = -*d;
-                }
+                // Solve J x = F; the correction is d = -x (scaled when J is stale), applied in
+                // the same pass as the norm.
                 self.lin.solve(&mut self.delta);
-                if scale != 1.0 {
-                    for d in self.delta.iter_mut() {
-                        *d *= scale;
-                    }
-                }
                 let cj = self.cj;
                 let mut s = 0.0;
                 let mut finite = true;
                 for i in 0..self.n {
-                    let d = self.delta[i];
+                    let d = -self.delta[i] * scale;
+                    self.delta[i] = d;
                     self.ee[i] += d;
                     self.yy[i] += d;
                     self.yp[i] += cj * d;
@@ -998,22 +995,42 @@ impl<P: DaeProblem> Integrator<P> {
     /// Local error test (IDATestError); also chooses `knew`. Returns true on success.
     fn test_error(&mut self, ck: f64) -> bool {
         let kk = self.kk;
-        let enorm_k = self.wrms_err(&self.ee);
+        // One fused pass for the norms at orders k, k-1 and k-2 (same operations as IDA).
+        let (mut s0, mut s1, mut s2) = (0.0f64, 0.0f64, 0.0f64);
+        {
+            let phik = &self.phi[kk];
+            let phikm1 = &self.phi[kk - 1];
+            for i in 0..self.n {
+                let mut w = self.ewt[i];
+                if self.use_mask {
+                    w *= self.err_mask[i];
+                }
+                let e = self.ee[i];
+                let a = e * w;
+                s0 += a * a;
+                if kk > 1 {
+                    let d1 = phik[i] + e;
+                    let b = d1 * w;
+                    s1 += b * b;
+                    if kk > 2 {
+                        let d2 = d1 + phikm1[i];
+                        let c = d2 * w;
+                        s2 += c * c;
+                    }
+                }
+            }
+        }
+        let nf = self.n as f64;
+        let enorm_k = (s0 / nf).sqrt();
         self.err_k = self.sigma[kk] * enorm_k;
         let terr_k = (kk as f64 + 1.0) * self.err_k;
         self.knew = kk;
         if kk > 1 {
-            for i in 0..self.n {
-                self.delta[i] = self.phi[kk][i] + self.ee[i];
-            }
-            let enorm_km1 = self.wrms_err(&self.delta);
+            let enorm_km1 = (s1 / nf).sqrt();
             self.err_km1 = self.sigma[kk - 1] * enorm_km1;
             let terr_km1 = kk as f64 * self.err_km1;
             if kk > 2 {
-                for i in 0..self.n {
-                    self.delta[i] += self.phi[kk - 1][i];
-                }
-                let enorm_km2 = self.wrms_err(&self.delta);
+                let enorm_km2 = (s2 / nf).sqrt();
                 let err_km2 = self.sigma[kk - 2] * enorm_km2;
                 let terr_km2 = (kk as f64 - 1.0) * err_km2;
                 if terr_km1.max(terr_km2) <= terr_k {
@@ -1110,20 +1127,23 @@ impl<P: DaeProblem> Integrator<P> {
             }
             self.hh = hnew;
         }
+        // History update fused with the new error weights (IDA: phi[kused+1] = ee,
+        // phi[kused] += ee, phi[j] += phi[j+1] for j = kused-1..0, then ewt from phi[0]).
         let kused = self.kused;
-        if kused < maxord {
-            let (a, b) = self.phi.split_at_mut(kused + 1);
-            let _ = a;
-            b[0].copy_from_slice(&self.ee);
-        }
+        let save = kused < maxord;
+        let phi = &mut self.phi;
         for i in 0..self.n {
-            self.phi[kused][i] += self.ee[i];
-        }
-        for j in (0..kused).rev() {
-            let (a, b) = self.phi.split_at_mut(j + 1);
-            for (x, y) in a[j].iter_mut().zip(&b[0]) {
-                *x += y;
+            let e = self.ee[i];
+            if save {
+                phi[kused + 1][i] = e;
             }
+            let mut acc = phi[kused][i] + e;
+            phi[kused][i] = acc;
+            for j in (0..kused).rev() {
+                acc += phi[j][i];
+                phi[j][i] = acc;
+            }
+            self.ewt[i] = 1.0 / (self.rtol[i] * acc.abs() + self.atol[i]);
         }
     }
 
