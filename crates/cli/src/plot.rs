@@ -1,0 +1,286 @@
+//! Plots of results against time, as PNG and SVG (plotters).
+//!
+//! Text is drawn with an embedded DejaVu Sans font (plotters' `ab_glyph` feature), so plotting
+//! needs no system fonts and works the same on a bare CI machine.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::engine::Results;
+
+/// The embedded font (DejaVu Sans, license in `assets/LICENSE-DejaVu.txt`).
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+const WIDTH: u32 = 1000;
+const HEIGHT: u32 = 600;
+/// Longest series drawn point by point; longer ones are thinned evenly (keeping the last point).
+const MAX_POINTS: usize = 4000;
+
+fn ensure_font() -> Result<(), String> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+            .map_err(|_| "the embedded plot font is invalid".to_string())
+    })
+    .clone()
+}
+
+/// The output file stem of plot group `index` of `count` groups: `plot` for a single group, else
+/// `plot_<patterns>` with the patterns made file-name safe (`*.T` -> `plot_all.T`).
+pub fn file_stem(patterns: &[String], index: usize, count: usize) -> String {
+    if count <= 1 {
+        return "plot".into();
+    }
+    let mut s = String::from("plot_");
+    let joined = patterns.join("+");
+    for c in joined.chars() {
+        match c {
+            '*' => s.push_str("all"),
+            '?' => s.push('X'),
+            c if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-' | '+') => s.push(c),
+            _ => s.push('_'),
+        }
+    }
+    if s.len() > 80 || s == "plot_" {
+        s = format!("plot_{}", index + 1);
+    }
+    s
+}
+
+/// Plots the variables of `results` matching `patterns` into `<dir>/<stem>.png` and `.svg`;
+/// returns the files written. Errors if nothing matches or nothing was recorded.
+pub fn plot_group(
+    results: &Results,
+    patterns: &[String],
+    dir: &Path,
+    stem: &str,
+    title: &str,
+) -> Result<Vec<PathBuf>, String> {
+    let sel = results.select(patterns);
+    if sel.names.is_empty() {
+        return Err(format!(
+            "--plot {}: no recorded variable matches (recorded: {})",
+            patterns.join(","),
+            preview(&results.names)
+        ));
+    }
+    if sel.time.is_empty() {
+        return Err(format!(
+            "--plot {}: no output time was recorded",
+            patterns.join(",")
+        ));
+    }
+    ensure_font()?;
+    let png = dir.join(format!("{stem}.png"));
+    let svg = dir.join(format!("{stem}.svg"));
+    {
+        let root = BitMapBackend::new(&png, (WIDTH, HEIGHT)).into_drawing_area();
+        draw(&root, &sel, title).map_err(|e| format!("cannot draw `{}`: {e}", png.display()))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, (WIDTH, HEIGHT)).into_drawing_area();
+        draw(&root, &sel, title).map_err(|e| format!("cannot draw `{}`: {e}", svg.display()))?;
+    }
+    Ok(vec![png, svg])
+}
+
+fn preview(names: &[String]) -> String {
+    if names.is_empty() {
+        return "none".into();
+    }
+    let mut s = names.iter().take(8).cloned().collect::<Vec<_>>().join(", ");
+    if names.len() > 8 {
+        s.push_str(&format!(", ... ({} in all)", names.len()));
+    }
+    s
+}
+
+fn label(name: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name} [{unit}]")
+    }
+}
+
+/// The y-axis label: the variable with its unit for one variable, the common unit for several,
+/// or a pointer to the legend when units differ.
+pub fn y_label(sel: &Results) -> String {
+    if sel.names.len() == 1 {
+        return label(&sel.names[0], &sel.units[0]);
+    }
+    let first = sel.units.first().map_or("", String::as_str);
+    if sel.units.iter().all(|u| u == first) {
+        if first.is_empty() {
+            "value".into()
+        } else {
+            format!("value [{first}]")
+        }
+    } else {
+        "value (units in legend)".into()
+    }
+}
+
+/// Axis range from finite values, padded by 5 %; never empty.
+fn range(values: impl Iterator<Item = f64>, pad: bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    if hi - lo <= f64::EPSILON * hi.abs().max(lo.abs()) || !(hi - lo).is_finite() {
+        let d = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
+        return (lo - d, hi + d);
+    }
+    if pad {
+        let d = 0.05 * (hi - lo);
+        (lo - d, hi + d)
+    } else {
+        (lo, hi)
+    }
+}
+
+/// Compact tick labels: plain for moderate magnitudes, scientific otherwise.
+pub fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if (1e-3..1e5).contains(&a) {
+        let s = format!("{v:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" {
+            "0".into()
+        } else {
+            s.to_string()
+        }
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// Runs of consecutive finite points, thinned to at most [`MAX_POINTS`] overall.
+fn segments(t: &[f64], y: &[f64]) -> Vec<Vec<(f64, f64)>> {
+    let n = t.len().min(y.len());
+    let stride = n.div_ceil(MAX_POINTS).max(1);
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur = Vec::new();
+    for i in (0..n).filter(|i| i % stride == 0 || *i == n - 1) {
+        if t[i].is_finite() && y[i].is_finite() {
+            cur.push((t[i], y[i]));
+        } else if !cur.is_empty() {
+            out.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    sel: &Results,
+    title: &str,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let (t0, t1) = range(sel.time.iter().copied(), false);
+    let (y0, y1) = range(sel.columns.iter().flatten().copied(), true);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FAMILY, 22))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(85)
+        .build_cartesian_2d(t0..t1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("time [s]")
+        .y_desc(y_label(sel))
+        .label_style((FAMILY, 14))
+        .axis_desc_style((FAMILY, 16))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    for (i, (name, col)) in sel.names.iter().zip(&sel.columns).enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let segs = segments(&sel.time, col);
+        for (k, seg) in segs.into_iter().enumerate() {
+            let s = chart.draw_series(LineSeries::new(seg, color.stroke_width(2)))?;
+            if k == 0 {
+                s.label(label(name, &sel.units[i])).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            }
+        }
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Results {
+        let mut r = Results::new(
+            vec!["C1.v".into(), "R1.i".into(), "hx.T".into()],
+            vec!["V".into(), "A".into(), "K".into()],
+        );
+        for k in 0..=200 {
+            let t = k as f64 * 0.01;
+            let gap = if k == 50 { f64::NAN } else { (-t).exp() };
+            r.push_row(t, &[1.0 - (-t).exp(), gap, 300.0]);
+        }
+        r
+    }
+
+    #[test]
+    fn writes_png_and_svg() {
+        let dir = std::env::temp_dir().join(format!("t2t-plot-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let files = plot_group(&sample(), &["*".into()], &dir, "plot", "rc").unwrap();
+        let png = std::fs::read(&files[0]).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        assert!(png.len() > 5000, "a real picture: {} bytes", png.len());
+        let svg = std::fs::read_to_string(&files[1]).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("time [s]") && svg.contains("C1.v [V]"));
+        // A constant series and a single point still plot.
+        let mut one = Results::new(vec!["x".into()], vec![]);
+        one.push_row(0.0, &[0.0]);
+        plot_group(&one, &["x".into()], &dir, "one", "one").unwrap();
+        assert!(plot_group(&sample(), &["nope".into()], &dir, "p", "t")
+            .unwrap_err()
+            .contains("no recorded variable"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn labels() {
+        let r = sample();
+        assert_eq!(y_label(&r.select(&["C1.v".into()])), "C1.v [V]");
+        assert_eq!(y_label(&r), "value (units in legend)");
+        assert_eq!(file_stem(&["*.T".into()], 0, 1), "plot");
+        assert_eq!(
+            file_stem(&["*.T".into(), "C1.v".into()], 0, 2),
+            "plot_all.T+C1.v"
+        );
+        assert_eq!(tick(0.5), "0.5");
+        assert_eq!(tick(1e-7), "1.00e-7");
+        assert_eq!(range([2.0, 2.0].into_iter(), true), (1.9, 2.1));
+        assert_eq!(segments(&[0.0, 1.0, 2.0], &[1.0, f64::NAN, 3.0]).len(), 2);
+    }
+}
