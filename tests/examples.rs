@@ -140,6 +140,15 @@ const EXPECTED: &[Expected] = &[
         equations: 11,
         states: 6,
     },
+    // Index-3 pendulum: 5 equations in x, y, vx, vy, F. Pantelides differentiates the constraint
+    // twice and der(x) = vx, der(y) = vy once (4 new equations, 4 new derivative unknowns:
+    // der(y), der(vy), der2(x), der2(y) are dummy; der(x), der(vx) are the state derivatives).
+    // 9 equations, 9 unknowns, 2 states (x, vx: `state_select: prefer`).
+    Expected {
+        file: "pendulum.ron",
+        equations: 9,
+        states: 2,
+    },
 ];
 
 #[test]

@@ -238,6 +238,42 @@ pub(crate) fn initialize(
             rows_f[r].push(c);
         }
     }
+    // An equation among fixed-start variables only must hold at those values: otherwise the
+    // fixed starts contradict it (typically a constraint that index reduction differentiated).
+    {
+        let mut ws = m.workspaces();
+        let mut f = vec![0.0; n];
+        m.eval_residual(&mut ws, t0, &m.y0, &vec![0.0; n], Some(rel), &mut f);
+        let has_yp: Vec<bool> = {
+            let mut v = vec![false; n];
+            for &p in &m.jac_yp_pos {
+                v[m.entry_at(p as usize).0] = true;
+            }
+            v
+        };
+        for r in 0..n {
+            if has_yp[r] || rows_f[r].is_empty() || !rows_f[r].iter().all(|&c| c < n && m.fixed[c])
+            {
+                continue;
+            }
+            let scale = rows_f[r]
+                .iter()
+                .map(|&c| m.y0[c].abs().max(m.nominal[c]))
+                .fold(0.0, f64::max);
+            if f[r].abs() > 1e-8 * scale.max(1e-300) {
+                let vars: Vec<String> = rows_f[r]
+                    .iter()
+                    .map(|&c| format!("{} = {}", m.names[c], m.y0[c]))
+                    .collect();
+                return Err(format!(
+                    "inconsistent initial conditions: the fixed start values {} contradict the equation {} (residual {:e})",
+                    vars.join(", "),
+                    row_text(m, r),
+                    f[r]
+                ));
+            }
+        }
+    }
     // Complete with start values where states are left free; reject over-determination.
     let build = |conds: &[Cond]| -> Result<(st::Incidence, st::Matching), String> {
         let lists: Vec<Vec<st::VarId>> = rows_f

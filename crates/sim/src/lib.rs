@@ -277,25 +277,85 @@ impl Compiled {
                 unknowns.join(", "),
                 comps.join(", ")
             );
+            if rows.len() > 1 {
+                if let Some((tears, residuals)) = self.tear_block(rows, cols) {
+                    let names: Vec<&str> = tears
+                        .iter()
+                        .map(|&c| m.names[c as usize].as_str())
+                        .collect();
+                    let _ = writeln!(
+                        s,
+                        "    torn: {} tear variable(s) [{}], {} residual equation(s), {} computed in sequence",
+                        tears.len(),
+                        names.join(", "),
+                        residuals,
+                        rows.len() - residuals
+                    );
+                }
+            }
         }
         s
+    }
+
+    /// Tears a block: an entry is solvable when the equation is linear in the unknown with a
+    /// coefficient free of unknowns. Returns the tear columns and the number of residuals.
+    fn tear_block(&self, rows: &[u32], cols: &[u32]) -> Option<(Vec<u32>, usize)> {
+        let m = &self.model;
+        let mut arena = m.flat.arena.clone();
+        let syms: Vec<t2t_expr::SymId> = cols.iter().map(|&c| self.block_sym(c)).collect();
+        let mut lists = Vec::with_capacity(rows.len());
+        for &r in rows {
+            let res = m.dae.equations[r as usize].residual;
+            let mut used = Vec::new();
+            arena.symbols(res, &mut used);
+            let mut l = Vec::new();
+            for (j, &sym) in syms.iter().enumerate() {
+                if !used.contains(&sym) {
+                    continue;
+                }
+                let d = arena.diff(res, sym).ok()?;
+                let mut dused = Vec::new();
+                arena.symbols(d, &mut dused);
+                let free_of_unknowns = !dused.iter().any(|u| m.dae.access.contains_key(u));
+                let solvable = arena.as_const(d) != Some(0.0) && free_of_unknowns;
+                l.push((t2t_structure::VarId(j as u32), solvable));
+            }
+            lists.push(l);
+        }
+        let inc = t2t_structure::Incidence::from_flagged_lists(cols.len(), &lists).ok()?;
+        let eqs: Vec<t2t_structure::EqId> =
+            (0..rows.len() as u32).map(t2t_structure::EqId).collect();
+        let vars: Vec<t2t_structure::VarId> =
+            (0..cols.len() as u32).map(t2t_structure::VarId).collect();
+        let t = t2t_structure::tear(&inc, &eqs, &vars).ok()?;
+        Some((
+            t.tear_vars.iter().map(|v| cols[v.idx()]).collect(),
+            t.residuals.len(),
+        ))
+    }
+
+    /// The symbol a block column stands for: the derivative symbol for a state (blocks solve for
+    /// state derivatives), the variable otherwise.
+    fn block_sym(&self, c: u32) -> t2t_expr::SymId {
+        let m = &self.model;
+        if m.differential[c as usize] {
+            if let Some((k, _)) = m
+                .dae
+                .access
+                .iter()
+                .find(|(_, a)| **a == t2t_compile::Access::Yp(c))
+            {
+                return *k;
+            }
+        }
+        m.dae.columns[c as usize]
     }
 
     fn block_is_linear(&self, rows: &[u32], cols: &[u32]) -> bool {
         // Linear in the block's unknowns when every partial with respect to them is free of them.
         let m = &self.model;
         let mut arena = m.flat.arena.clone();
-        let syms: Vec<t2t_expr::SymId> = cols
-            .iter()
-            .map(|&c| {
-                let s = m.dae.columns[c as usize];
-                if m.differential[c as usize] {
-                    m.flat.sym(s).der.unwrap_or(s)
-                } else {
-                    s
-                }
-            })
-            .collect();
+        let syms: Vec<t2t_expr::SymId> = cols.iter().map(|&c| self.block_sym(c)).collect();
         for &r in rows {
             let res = m.dae.equations[r as usize].residual;
             for &s in &syms {
@@ -627,6 +687,10 @@ pub fn simulate(
     let problem = Problem { m, ws, relations };
     let mut sopts = Options::with_tolerances(opts.rtol, opts.atol);
     sopts.tstop = Some(opts.stop_time);
+    // After index reduction the dummy derivatives (accelerations, constraint forces) are
+    // algebraic unknowns of a higher-index origin; like IDA's advice for such systems, they are
+    // kept out of the local error test (the states still are tested).
+    sopts.suppress_alg = !m.dae.differentiated.is_empty();
     if let Some(h) = opts.max_step {
         sopts.max_step = h;
     }
