@@ -345,7 +345,19 @@ int main(int argc, char **argv) {
     }
     double t1 = now();
     double tret;
-    int flag = IDASolve(mem, t_end, &tret, yy, yp, IDA_NORMAL);
+    int flag;
+    if (getenv("T2T_IDA_TRACE")) {
+      /* Diagnostics: print every step (t, h, order, cumulative Jacobian evaluations). */
+      IDASetStopTime(mem, t_end);
+      do {
+        flag = IDASolve(mem, t_end, &tret, yy, yp, IDA_ONE_STEP);
+        double hl; int ql; long nj;
+        IDAGetLastStep(mem, &hl); IDAGetLastOrder(mem, &ql); IDAGetNumJacEvals(mem, &nj);
+        fprintf(stderr, "t=%.6e h=%.6e q=%d jac=%ld\n", tret, hl, ql, nj);
+      } while (flag >= 0 && tret < t_end);
+    } else {
+      flag = IDASolve(mem, t_end, &tret, yy, yp, IDA_NORMAL);
+    }
     double t2 = now();
     if (flag < 0) { fprintf(stderr, "IDASolve failed with flag %d\n", flag); return 1; }
     if (t1 - t0 < best_setup) best_setup = t1 - t0;

@@ -904,7 +904,8 @@ impl<P: DaeProblem> Integrator<P> {
             self.ss = 100.0;
         }
         let eps_newt = self.opts.newton_coefficient;
-        let toldel = 0.0001 * eps_newt;
+        // ida_nls.c: delnrm <= PT0001 * toldel with toldel = PT0001 * epsNewt (IDASolve).
+        let toldel = 0.0001 * 0.0001 * eps_newt;
         loop {
             let mut jcur = false;
             if call_setup {

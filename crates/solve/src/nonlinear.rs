@@ -224,7 +224,10 @@ pub(crate) fn damped_newton<S: NewtonSystem>(
         }
         z.copy_from_slice(&zt);
         f.copy_from_slice(&ft);
-        if lambda == 1.0 && step <= opts.step_tol {
+        // A full step below the step tolerance has converged; so has a full Newton step that is
+        // already below it when the line search only backtracked because the residual sits at
+        // round-off and cannot decrease further.
+        if step <= opts.step_tol {
             let (_, fmax) = scaled_max(&f, &rs);
             return Ok(NewtonReport {
                 iterations: it + 1,

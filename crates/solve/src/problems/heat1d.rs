@@ -76,16 +76,26 @@ impl DaeProblem for Heat1d {
         Ok(())
     }
     fn jacobian_pattern(&self) -> Sparsity {
+        // Column j holds rows j-1 (if interior), j, j+1 (if interior).
         let m = self.size();
-        let mut e = Vec::with_capacity(3 * m);
-        e.push((0, 0));
-        e.push((m - 1, m - 1));
-        for i in 1..m - 1 {
-            e.push((i, i - 1));
-            e.push((i, i));
-            e.push((i, i + 1));
+        let mut col_ptr = Vec::with_capacity(m + 1);
+        let mut row_idx = Vec::with_capacity(3 * m);
+        col_ptr.push(0);
+        for j in 0..m {
+            if j >= 2 {
+                row_idx.push(j - 1);
+            }
+            row_idx.push(j);
+            if j + 2 < m {
+                row_idx.push(j + 1);
+            }
+            col_ptr.push(row_idx.len());
         }
-        Sparsity::from_entries(m, &e)
+        Sparsity {
+            n: m,
+            col_ptr,
+            row_idx,
+        }
     }
     fn jacobian(
         &mut self,
@@ -133,5 +143,21 @@ pub fn setup(n_interior: usize) -> Setup<Heat1d> {
         y0,
         yp0,
         reference,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pattern_matches_entry_list() {
+        let p = Heat1d::new(5);
+        let m = p.size();
+        let mut e = vec![(0, 0), (m - 1, m - 1)];
+        for i in 1..m - 1 {
+            e.extend([(i, i - 1), (i, i), (i, i + 1)]);
+        }
+        assert_eq!(p.jacobian_pattern(), Sparsity::from_entries(m, &e));
     }
 }
