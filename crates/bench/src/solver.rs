@@ -21,6 +21,9 @@ pub struct SolverArgs {
     /// Repetitions for timing small problems (minimum time is reported).
     #[arg(long, default_value_t = 20)]
     pub reps: usize,
+    /// Also print a markdown table of the results (for docs/performance.md).
+    #[arg(long)]
+    pub markdown: bool,
 }
 
 /// One benchmark case.
@@ -290,6 +293,7 @@ pub fn run(args: &SolverArgs) -> Result<(), String> {
         });
     }
     let mut bruss_solve = Vec::new();
+    let mut table = Vec::new();
     for case in &cases {
         let reps = if case.grid >= 10_000 {
             3
@@ -338,6 +342,25 @@ pub fn run(args: &SolverArgs) -> Result<(), String> {
         if case.name == "bruss" {
             bruss_solve.push((case.grid, t2t.solve_s, ida.solve_s));
         }
+        table.push(format!(
+            "| {} | {} | {:e} | {} / {} | {} / {} | {} / {} | {:.2e} / {:.2e} | {:.3} / {:.3} | {:.2} | {:.2} | {:.3} |",
+            case.name,
+            t2t.n,
+            case.rtol,
+            t2t.steps,
+            ida.steps,
+            t2t.res,
+            ida.res,
+            t2t.jac,
+            ida.jac,
+            error(case.name, &t2t.y, &reference),
+            error(case.name, &ida.y, &reference),
+            t2t.solve_s * 1e3,
+            ida.solve_s * 1e3,
+            t2t.steps as f64 / ida.steps as f64,
+            t2t.solve_s / ida.solve_s,
+            t2t.setup_s / t2t.solve_s,
+        ));
     }
     for w in bruss_solve.windows(2) {
         println!(
@@ -347,6 +370,14 @@ pub fn run(args: &SolverArgs) -> Result<(), String> {
             w[1].1 / w[0].1,
             w[1].2 / w[0].2
         );
+    }
+    if args.markdown {
+        println!();
+        println!("| problem | n | rtol | steps t2t / IDA | res | jac | err t2t / IDA | solve ms t2t / IDA | step ratio | time ratio | t2t setup/solve |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|");
+        for row in &table {
+            println!("{row}");
+        }
     }
     let _ = std::fs::remove_file(&driver);
     Ok(())

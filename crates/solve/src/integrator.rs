@@ -136,6 +136,9 @@ impl<P: DaeProblem> Integrator<P> {
         opts: Options,
     ) -> Result<Self, SolverError> {
         let n = problem.size();
+        if n == 0 {
+            return Err(SolverError::InvalidInput("problem has no unknowns".into()));
+        }
         if y0.len() != n || yp0.len() != n {
             return Err(SolverError::InvalidInput(format!(
                 "y0 has length {}, yp0 has length {}, problem size is {n}",
@@ -499,6 +502,13 @@ impl<P: DaeProblem> Integrator<P> {
             )));
         }
         if !self.started {
+            // Output requested at the (re)start time itself, e.g. an event on an output time.
+            let troundoff = 2.0 * UROUND * (self.tn.abs() + tout.abs());
+            if (tout - self.tn).abs() <= troundoff {
+                self.output_at(self.tn);
+                self.t_out = tout;
+                return Ok(Outcome::Reached(tout));
+            }
             self.initialize(tout)?;
         } else {
             // Pending work inside the last step: roots between the last return and min(tn, tout).

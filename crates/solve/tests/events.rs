@@ -31,6 +31,9 @@ fn bouncing_ball_hits_ground_at_analytic_times() {
                 let y2 = sim.problem().bounce(y);
                 let yp2 = sim.problem().derivative(&y2);
                 sim.reinit(t, &y2, &yp2).unwrap();
+                // An output requested exactly at the restart time returns the new state.
+                assert_eq!(sim.advance(t).unwrap(), Outcome::Reached(t));
+                assert_eq!(sim.solution().1[1], y2[1]);
             }
             o => panic!("unexpected {o:?}"),
         }
