@@ -1472,3 +1472,90 @@ fn interpolate(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::Sparsity;
+
+    /// y' = 3 t^2 (y = t^3): once the order reaches 3 the BDF interpolant is exact for cubics.
+    struct Cubic;
+    impl DaeProblem for Cubic {
+        fn size(&self) -> usize {
+            1
+        }
+        fn var_kinds(&self, k: &mut [VarKind]) {
+            k[0] = VarKind::Differential;
+        }
+        fn residual(
+            &mut self,
+            t: f64,
+            _y: &[f64],
+            yp: &[f64],
+            r: &mut [f64],
+        ) -> Result<(), ResidualError> {
+            r[0] = yp[0] - 3.0 * t * t;
+            Ok(())
+        }
+        fn jacobian_pattern(&self) -> Sparsity {
+            Sparsity::dense(1)
+        }
+        fn jacobian(
+            &mut self,
+            _t: f64,
+            _y: &[f64],
+            _yp: &[f64],
+            cj: f64,
+            v: &mut [f64],
+        ) -> Result<(), ResidualError> {
+            v[0] = cj;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn dense_output_and_derivatives_track_the_solution() {
+        let mut sim = Integrator::new(
+            Cubic,
+            0.0,
+            &[0.0],
+            &[0.0],
+            Options::with_tolerances(1e-10, 1e-12),
+        )
+        .unwrap();
+        sim.advance(2.0).unwrap();
+        let t = sim.current_time() - 0.3 * sim.last_step();
+        let (mut y, mut yp, mut d2) = ([0.0], [0.0], [0.0]);
+        sim.interpolate(t, &mut y, &mut yp).unwrap();
+        assert!((y[0] - t * t * t).abs() < 1e-7, "{} vs {}", y[0], t * t * t);
+        assert!((yp[0] - 3.0 * t * t).abs() < 1e-6);
+        if sim.last_order() >= 2 {
+            sim.dense_derivative(t, 2, &mut d2).unwrap();
+            assert!((d2[0] - 6.0 * t).abs() < 1e-3, "{} vs {}", d2[0], 6.0 * t);
+        }
+        assert!(sim.dense_derivative(t, 6, &mut d2).is_err());
+        assert!(sim.interpolate(-5.0, &mut y, &mut yp).is_err());
+    }
+
+    #[test]
+    fn max_step_and_max_order_are_respected() {
+        let mut o = Options::with_tolerances(1e-6, 1e-8);
+        o.max_step = 0.01;
+        o.max_order = 2;
+        let mut sim = Integrator::new(Cubic, 0.0, &[0.0], &[0.0], o).unwrap();
+        loop {
+            let r = sim.step(1.0).unwrap();
+            assert!(sim.last_step() <= 0.01 * (1.0 + 1e-12));
+            assert!(sim.last_order() <= 2);
+            if sim.current_time() >= 1.0 || matches!(r, Outcome::Reached(_)) {
+                break;
+            }
+        }
+        let mut bad = Options::default();
+        bad.max_order = 6;
+        assert!(matches!(
+            Integrator::new(Cubic, 0.0, &[0.0], &[0.0], bad),
+            Err(SolverError::InvalidInput(_))
+        ));
+    }
+}

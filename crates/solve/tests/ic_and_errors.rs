@@ -294,3 +294,55 @@ fn residual_failures_are_reported_or_recovered() {
     let y = sim.solution().1[0];
     assert!((y - 0.0625).abs() < 1e-6, "{y}");
 }
+
+/// x0^2 + x1^2 = 25, x0 = 3 x1 / 4 + ... : a general nonlinear system (solution (4, 3)).
+struct Circle;
+impl t2t_solve::NonlinearSystem for Circle {
+    fn size(&self) -> usize {
+        2
+    }
+    fn residual(&mut self, x: &[f64], g: &mut [f64]) -> Result<(), ResidualError> {
+        g[0] = x[0] * x[0] + x[1] * x[1] - 25.0;
+        g[1] = 3.0 * x[0] - 4.0 * x[1];
+        Ok(())
+    }
+    fn jacobian_pattern(&self) -> Sparsity {
+        Sparsity::dense(2)
+    }
+    fn jacobian(&mut self, x: &[f64], v: &mut [f64]) -> Result<(), ResidualError> {
+        v.copy_from_slice(&[2.0 * x[0], 3.0, 2.0 * x[1], -4.0]);
+        Ok(())
+    }
+}
+
+#[test]
+fn general_nonlinear_system_and_failure_report() {
+    let mut x = [100.0, 1.0];
+    let rep = t2t_solve::solve_nonlinear(&mut Circle, &mut x, &NewtonOptions::default()).unwrap();
+    assert!(
+        (x[0] - 4.0).abs() < 1e-12 && (x[1] - 3.0).abs() < 1e-12,
+        "{x:?} {rep:?}"
+    );
+    // Too few iterations: a typed failure naming the worst equation.
+    let opts = NewtonOptions {
+        max_iters: 1,
+        ..NewtonOptions::default()
+    };
+    let mut x = [100.0, 1.0];
+    match t2t_solve::solve_nonlinear(&mut Circle, &mut x, &opts) {
+        Err(SolverError::NonlinearSolveFailed {
+            iterations,
+            worst_equation,
+            ..
+        }) => {
+            assert_eq!(iterations, 1);
+            assert_eq!(worst_equation, 0);
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut x = [1.0];
+    assert!(matches!(
+        t2t_solve::solve_nonlinear(&mut Circle, &mut x, &NewtonOptions::default()),
+        Err(SolverError::InvalidInput(_))
+    ));
+}

@@ -32,7 +32,14 @@ static GLOBAL: Counting = Counting;
 fn advance_does_not_allocate_per_step() {
     // Dense path (Robertson to 1e11, ~1300 steps): no allocation at all.
     let s = robertson::setup();
-    let mut sim = Integrator::new(s.problem, 0.0, &s.y0, &s.yp0, Options::with_tolerances(1e-6, 1e-10)).unwrap();
+    let mut sim = Integrator::new(
+        s.problem,
+        0.0,
+        &s.y0,
+        &s.yp0,
+        Options::with_tolerances(1e-6, 1e-10),
+    )
+    .unwrap();
     let before = ALLOCS.load(Ordering::Relaxed);
     sim.advance(1e11).unwrap();
     let dense_allocs = ALLOCS.load(Ordering::Relaxed) - before;
@@ -49,6 +56,12 @@ fn advance_does_not_allocate_per_step() {
     sim.advance(10.0).unwrap();
     let sparse_allocs = ALLOCS.load(Ordering::Relaxed) - before;
     let st = sim.stats();
-    eprintln!("sparse: {sparse_allocs} allocations, {} steps, {} factorizations", st.steps, st.factorizations);
-    assert!(sparse_allocs <= 8 * st.factorizations, "{sparse_allocs} allocations for {st:?}");
+    eprintln!(
+        "sparse: {sparse_allocs} allocations, {} steps, {} factorizations",
+        st.steps, st.factorizations
+    );
+    assert!(
+        sparse_allocs <= 8 * st.factorizations,
+        "{sparse_allocs} allocations for {st:?}"
+    );
 }

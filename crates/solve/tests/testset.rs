@@ -106,3 +106,14 @@ fn heat_dae_exact_solution() {
     eprintln!("heat e4 {e4:e} e8 {e8:e}");
     assert!(e4 / e8 >= 100.0, "error ratio {}", e4 / e8);
 }
+
+#[test]
+fn heat_dae_with_algebraic_components_excluded_from_error_test() {
+    let s = heat1d::setup(100);
+    let r = s.reference.clone().unwrap();
+    let mut o = Options::with_tolerances(1e-6, 1e-10);
+    o.suppress_alg = true;
+    let (y, _) = run(s, o);
+    let e = max_rel_err(&y, &r);
+    assert!(e <= 2e-6, "suppress_alg: max rel error {e:e}");
+}
