@@ -1551,8 +1551,10 @@ mod tests {
                 break;
             }
         }
-        let mut bad = Options::default();
-        bad.max_order = 6;
+        let bad = Options {
+            max_order: 6,
+            ..Options::default()
+        };
         assert!(matches!(
             Integrator::new(Cubic, 0.0, &[0.0], &[0.0], bad),
             Err(SolverError::InvalidInput(_))
