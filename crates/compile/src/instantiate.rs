@@ -206,6 +206,8 @@ struct Ctx<'a> {
     reg: &'a Registry,
     set: &'a [(String, f64)],
     used_set: Vec<bool>,
+    free: &'a [String],
+    used_free: Vec<bool>,
     flat: Flattener,
     diags: Vec<Diagnostic>,
     index: SpanIndex,
@@ -224,11 +226,24 @@ pub fn instantiate(
     reg: &Registry,
     set: &[(String, f64)],
 ) -> (Option<FlatModel>, Vec<Diagnostic>, SpanIndex, ModelInfo) {
+    instantiate_with(net, reg, set, &[])
+}
+
+/// [`instantiate`] with free (trimmed) parameters: each listed component parameter becomes an
+/// unknown constant in time, determined at initialization (see `t2t::CompileOptions::free`).
+pub fn instantiate_with(
+    net: &Netlist,
+    reg: &Registry,
+    set: &[(String, f64)],
+    free: &[String],
+) -> (Option<FlatModel>, Vec<Diagnostic>, SpanIndex, ModelInfo) {
     let mut ctx = Ctx {
         net,
         reg,
         set,
         used_set: vec![false; set.len()],
+        free,
+        used_free: vec![false; free.len()],
         flat: Flattener::new(),
         diags: Vec::new(),
         index: SpanIndex::default(),
@@ -254,6 +269,14 @@ pub fn instantiate(
                     root.span,
                 )
                 .with_hint(hint),
+            );
+        }
+    }
+    for (i, used) in ctx.used_free.iter().enumerate() {
+        if !used {
+            ctx.diags.push(
+                Diagnostic::error(cc::OVERRIDE, format!("free parameter `{}`: no real component parameter with this path", ctx.free[i]), root.span)
+                    .with_hint("free parameters are component parameters by full path, e.g. `valve.A`"),
             );
         }
     }
@@ -518,7 +541,9 @@ impl Ctx<'_> {
                             }
                         },
                     };
-                    self.instance(c, &path, comp.as_ref(), &env);
+                    // The user type of this file the instance uses, if any (for equation spans).
+                    let ut = file.types.iter().find(|u| u.name.value == t.value);
+                    self.instance(c, ut, &path, comp.as_ref(), &env);
                 }
             }
         }
@@ -638,12 +663,15 @@ impl Ctx<'_> {
     fn instance(
         &mut self,
         c: &nl::Component,
+        user_type: Option<&nl::UserType>,
         path: &str,
         comp: &dyn Component,
         env: &HashMap<String, f64>,
     ) {
         let decl = comp.decl();
         let mut ok = true;
+        // Symbols of this instance (its parameters, ports and variables) are created from here on.
+        let first_sym = self.flat.model().syms.len();
         // Unknown parameters.
         for b in &c.params {
             self.index
@@ -714,7 +742,7 @@ impl Ctx<'_> {
                     tag: Some(t),
                     error,
                     ..
-                } => self.equation_span(c, *t as usize).map(|s| {
+                } => Self::equation_span(user_type, *t as usize).map(|s| {
                     s.range_within_string(
                         &self.net.sources,
                         error.span.start,
@@ -741,9 +769,8 @@ impl Ctx<'_> {
             return;
         }
         // Remember equation spans of user types for later structural diagnostics.
-        if let Some(nl::ComponentKind::Type(t)) = &c.kind {
-            let spans: Vec<Span> = self
-                .find_user_type(&t.value, c)
+        if let Some(nl::ComponentKind::Type(_)) = &c.kind {
+            let spans: Vec<Span> = user_type
                 .map(|ut| {
                     ut.equations
                         .iter()
@@ -757,12 +784,15 @@ impl Ctx<'_> {
             }
         }
         // Unknown start/fixed names are a mistake worth reporting.
-        let known: Vec<String> = self
-            .flat
-            .model()
-            .syms
+        // Only this instance's symbols (created since `first_sym`) carry its `path.` prefix; scanning
+        // all symbols here made instantiation quadratic in the number of instances.
+        if c.start.is_empty() {
+            return;
+        }
+        let prefix = format!("{path}.");
+        let known: Vec<String> = self.flat.model().syms[first_sym..]
             .iter()
-            .filter(|s| s.name.starts_with(&format!("{path}.")))
+            .filter(|s| s.name.starts_with(&prefix))
             .map(|s| s.name[path.len() + 1..].to_string())
             .collect();
         for b in &c.start {
@@ -785,20 +815,9 @@ impl Ctx<'_> {
         }
     }
 
-    fn find_user_type(&self, name: &str, c: &nl::Component) -> Option<&nl::UserType> {
-        let file = self
-            .net
-            .files
-            .iter()
-            .find(|f| f.components.iter().any(|x| std::ptr::eq(x, c)))?;
-        file.types.iter().find(|t| t.name.value == name)
-    }
-
-    fn equation_span(&self, c: &nl::Component, tag: usize) -> Option<Span> {
-        let nl::ComponentKind::Type(t) = c.kind.as_ref()? else {
-            return None;
-        };
-        let ut = self.find_user_type(&t.value, c)?;
+    /// The span of equation `tag` of a user type (equations, then initial equations).
+    fn equation_span(user_type: Option<&nl::UserType>, tag: usize) -> Option<Span> {
+        let ut = user_type?;
         ut.equations
             .iter()
             .chain(&ut.initial_equations)
@@ -912,7 +931,13 @@ impl Ctx<'_> {
                     }
                     return Some(ParamValue::Integer(value as i64));
                 }
-                let expr = self.flat.add_parameter(full, value, &p.unit);
+                let expr = match self.free.iter().position(|f| f == full) {
+                    Some(i) => {
+                        self.used_free[i] = true;
+                        self.flat.add_free_parameter(full, value, &p.unit)
+                    }
+                    None => self.flat.add_parameter(full, value, &p.unit),
+                };
                 Some(ParamValue::Real { value, expr })
             }
             ParamKind::Text => match given {
