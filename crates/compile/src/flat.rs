@@ -175,6 +175,28 @@ impl Flattener {
         self.model.arena.sym(s)
     }
 
+    /// Adds a *free* parameter for trimming: an unknown constant in time (`der(p) = 0`) whose
+    /// value the initial system determines from a target (an initial equation). `value` is the
+    /// start guess.
+    pub fn add_free_parameter(&mut self, path: &str, value: f64, unit: &str) -> ExprId {
+        let attrs = VarAttrs::new(unit)
+            .start(value)
+            .nominal(value.abs().max(1e-12))
+            .doc("free (trimmed) parameter");
+        let s = self.model.add_sym(path.to_string(), Role::Variable, attrs);
+        let d = self.model.der_sym(s);
+        let de = self.model.arena.sym(d);
+        self.model.equations.push(FlatEquation {
+            residual: de,
+            origin: EqOrigin {
+                component: path.rsplit_once('.').map_or("", |x| x.0).to_string(),
+                text: format!("der({path}) = 0 (free parameter)"),
+                tag: None,
+            },
+        });
+        self.model.arena.sym(s)
+    }
+
     /// Instantiates `component` at `path` with `params` (in the order of its declaration).
     ///
     /// # Errors

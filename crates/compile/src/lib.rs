@@ -23,7 +23,7 @@ pub use codegen::{CompileStats, CompiledModel, Workspaces, BANK_P, BANK_Y, BANK_
 pub use connect::MIXING_EPS;
 pub use error::{Anchor, CompileError, EqRef};
 pub use flat::{FlatEquation, FlatModel, Flattener, InstanceInfo, PortInfo, Role, SymInfo};
-pub use instantiate::{instantiate, ModelInfo, SpanIndex};
+pub use instantiate::{instantiate, instantiate_with, ModelInfo, SpanIndex};
 
 use std::time::Instant;
 

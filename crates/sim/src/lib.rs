@@ -119,6 +119,10 @@ pub fn load_str(name: &str, text: &str) -> Result<Model, Failure> {
 pub struct CompileOptions {
     /// Parameter overrides by netlist path, e.g. `("R1.R", 2000.0)` or a model parameter `("R", 2.0)`.
     pub set: Vec<(String, f64)>,
+    /// Component parameters to trim (full paths such as `valve.A`): each becomes an unknown
+    /// constant in time that the initial system determines, so that the model's initial
+    /// equations (the targets) hold. Combine with `steady_state` for a trimmed steady state.
+    pub free: Vec<String>,
 }
 
 /// Experiment settings of the model file (each optional).
@@ -443,7 +447,8 @@ impl Compiled {
 pub fn compile(model: &Model, opts: &CompileOptions) -> Result<Compiled, Failure> {
     let t = Instant::now();
     let net = &model.netlist;
-    let (flat, diags, index, info) = t2t_compile::instantiate(net, registry(), &opts.set);
+    let (flat, diags, index, info) =
+        t2t_compile::instantiate_with(net, registry(), &opts.set, &opts.free);
     let Some(flat) = flat else {
         return Err(Failure {
             diagnostics: render(&diags, net),
