@@ -329,6 +329,17 @@ impl<P: DaeProblem> Integrator<P> {
         &self.problem
     }
 
+    /// Consumes the integrator and returns the problem.
+    pub fn into_problem(self) -> P {
+        self.problem
+    }
+
+    /// The options the integrator was created with (`tstop` may since have changed, see
+    /// [`Integrator::set_tstop`]).
+    pub fn options(&self) -> &Options {
+        &self.opts
+    }
+
     /// Statistics so far.
     pub fn stats(&self) -> &Stats {
         &self.stats
