@@ -529,12 +529,28 @@ impl Arena {
     /// All nodes reachable from `roots`, in ascending id order (a topological order: children
     /// first). Iterative.
     pub fn reachable(&self, roots: &[ExprId]) -> Vec<ExprId> {
-        let mut seen = vec![false; self.nodes.len()];
+        // Marks: one flag per node of the arena for large root sets (whole programs); a hash set
+        // for small ones (one equation, one derivative), whose cost must not grow with the arena:
+        // clearing `nodes.len()` flags per call made per-equation queries quadratic overall.
+        if roots.len().saturating_mul(64) >= self.nodes.len() {
+            let mut seen = vec![false; self.nodes.len()];
+            self.reachable_with(roots, |e| !std::mem::replace(&mut seen[e.index()], true))
+        } else {
+            let mut seen = rustc_hash::FxHashSet::default();
+            self.reachable_with(roots, |e| seen.insert(e))
+        }
+    }
+
+    /// [`Arena::reachable`] with `first_visit(e)` marking `e` and telling whether it was new.
+    fn reachable_with(
+        &self,
+        roots: &[ExprId],
+        mut first_visit: impl FnMut(ExprId) -> bool,
+    ) -> Vec<ExprId> {
         let mut stack: Vec<ExprId> = Vec::new();
         let mut out = Vec::new();
         for &r in roots {
-            if !seen[r.index()] {
-                seen[r.index()] = true;
+            if first_visit(r) {
                 stack.push(r);
             }
         }
@@ -542,8 +558,7 @@ impl Arena {
             out.push(e);
             let node = self.node(e);
             for c in node.children(self) {
-                if !seen[c.index()] {
-                    seen[c.index()] = true;
+                if first_visit(c) {
                     stack.push(c);
                 }
             }
