@@ -355,6 +355,9 @@ impl<'a> Ctx<'a> {
             return Vec::new();
         };
         let mut out: Vec<(Name, &SVal)> = Vec::new();
+        // Position in `out` of each key (a linear search per key made large maps quadratic).
+        let mut first: std::collections::HashMap<String, usize> =
+            std::collections::HashMap::with_capacity(items.len());
         for (k, val) in items {
             let key = match &k.kind {
                 SKind::Str(s) => Spanned::new(s.clone(), k.span),
@@ -374,8 +377,8 @@ impl<'a> Ctx<'a> {
                     continue;
                 }
             };
-            if let Some((prev, _)) = out.iter().find(|(p, _)| p.value == key.value) {
-                let ps = prev.span;
+            if let Some(&i) = first.get(&key.value) {
+                let ps = out[i].0.span;
                 self.emit(
                     codes::DUPLICATE_KEY,
                     format!("duplicate key `{}` in {what}", key.value),
@@ -387,6 +390,7 @@ impl<'a> Ctx<'a> {
                 .push((ps, "first defined here".into()));
                 continue;
             }
+            first.insert(key.value.clone(), out.len());
             out.push((key, val));
         }
         out
@@ -1023,9 +1027,13 @@ impl<'a> Ctx<'a> {
     fn check_model(&mut self, m: &ModelFile) {
         let comp_names: Vec<&str> = m.components.iter().map(|c| c.name.value.as_str()).collect();
         let port_names: Vec<&str> = m.ports.iter().map(|p| p.name.value.as_str()).collect();
+        // Set views for the membership tests (one per connection path; `Vec::contains` made
+        // this check quadratic), the vectors keep declaration order for hints.
+        let comp_set: std::collections::HashSet<&str> = comp_names.iter().copied().collect();
+        let port_set: std::collections::HashSet<&str> = port_names.iter().copied().collect();
         let unknown_head = |ctx: &mut Self, pp: &PortPath, path: &str, allow_ports: bool| {
             let Some(head) = pp.head() else { return };
-            let known = comp_names.contains(&head) || (allow_ports && port_names.contains(&head));
+            let known = comp_set.contains(head) || (allow_ports && port_set.contains(head));
             if known {
                 return;
             }
@@ -1070,7 +1078,7 @@ impl<'a> Ctx<'a> {
                 }
                 distinct.push(pp);
                 unknown_head(self, pp, &p, true);
-                if pp.segments.len() == 1 && comp_names.contains(&pp.segments[0].name.as_str()) {
+                if pp.segments.len() == 1 && comp_set.contains(pp.segments[0].name.as_str()) {
                     self.emit(
                         codes::BAD_PATH,
                         format!("path `{}` names a component, not a port", pp.text),

@@ -2,7 +2,7 @@
 
 use crate::convert::Ctx;
 use crate::diag::{codes, did_you_mean, Diagnostic};
-use crate::schema::{ComponentKind, FileIdx, ModelFile, PortPath};
+use crate::schema::{Component, ComponentKind, FileIdx, ModelFile, PortPath};
 use crate::span::{FileId, SourceMap, Span};
 use crate::syntax::{self, SyntaxError};
 use std::collections::HashMap;
@@ -378,11 +378,17 @@ impl<'o> Loader<'o> {
     fn check_subsystem_ports(&mut self) {
         let mut new = Vec::new();
         for m in &self.files {
+            // Components by name (the first of a name, as `ModelFile::component` finds it): a
+            // linear `component()` per connection path made this check quadratic.
+            let mut by_name: HashMap<&str, &Component> = HashMap::with_capacity(m.components.len());
+            for c in &m.components {
+                by_name.entry(c.name.value.as_str()).or_insert(c);
+            }
             let check = |pp: &PortPath, local: &str, new: &mut Vec<Diagnostic>| {
                 if pp.segments.len() < 2 {
                     return;
                 }
-                let Some(c) = m.component(&pp.segments[0].name) else {
+                let Some(&c) = by_name.get(pp.segments[0].name.as_str()) else {
                     return;
                 };
                 let Some(ComponentKind::File {
