@@ -355,6 +355,9 @@ int main(int argc, char **argv) {
         IDAGetLastStep(mem, &hl); IDAGetLastOrder(mem, &ql); IDAGetNumJacEvals(mem, &nj);
         fprintf(stderr, "t=%.6e h=%.6e q=%d jac=%ld\n", tret, hl, ql, nj);
       } while (flag >= 0 && tret < t_end);
+      long netf, ncfn, nni;
+      IDAGetNumErrTestFails(mem, &netf); IDAGetNumNonlinSolvConvFails(mem, &ncfn); IDAGetNumNonlinSolvIters(mem, &nni);
+      fprintf(stderr, "netf=%ld ncfn=%ld nni=%ld\n", netf, ncfn, nni);
     } else {
       flag = IDASolve(mem, t_end, &tret, yy, yp, IDA_NORMAL);
     }
