@@ -173,6 +173,32 @@ pub(crate) fn initialize(
     rel: &[bool],
     t0: f64,
 ) -> Result<(Vec<f64>, Vec<f64>), String> {
+    // Steady states and initial equations often have a singular Jacobian at crude guesses (zero
+    // flows make every temperature a steady state). Start them from the consistent point with
+    // every state at its start value: that is the classic initial-value problem, cheap and
+    // well-posed, and it makes the algebraic guesses (flows, forces) physical.
+    let plain_is_final = steady.is_empty() && m.init_origin.is_empty();
+    let guess = if plain_is_final {
+        m.y0.clone()
+    } else {
+        match solve_init(m, steady, rel, t0, &m.y0, true) {
+            Ok((y, _)) => y,
+            Err(_) => m.y0.clone(),
+        }
+    };
+    solve_init(m, steady, rel, t0, &guess, false)
+}
+
+/// Solves the initial system from the guess `y_guess`. With `plain`, the conditions are just the
+/// start values of all states (no initial equations, no steady state, no consistency checks).
+fn solve_init(
+    m: &CompiledModel,
+    steady: &[String],
+    rel: &[bool],
+    t0: f64,
+    y_guess: &[f64],
+    plain: bool,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
     let n = m.size();
     let mut yp_col = vec![None; n];
     let mut nz = n;
@@ -188,10 +214,18 @@ pub(crate) fn initialize(
             .any(|p| p.is_empty() || p == "*" || name.starts_with(&format!("{p}.")) || name == p)
     };
     // Conditions.
-    let mut conds: Vec<Cond> = (0..m.init_origin.len()).map(Cond::InitEq).collect();
+    let mut conds: Vec<Cond> = if plain {
+        Vec::new()
+    } else {
+        (0..m.init_origin.len()).map(Cond::InitEq).collect()
+    };
     let mut demoted = Vec::new();
     for c in 0..n {
-        if m.differential[c] && in_steady(&m.names[c]) {
+        if plain {
+            if m.differential[c] {
+                conds.push(Cond::Start(c, m.y0[c]));
+            }
+        } else if m.differential[c] && in_steady(&m.names[c]) {
             conds.push(Cond::Steady(c));
         } else if m.differential[c] && m.fixed[c] {
             conds.push(Cond::Fixed(c, m.y0[c]));
@@ -420,7 +454,7 @@ pub(crate) fn initialize(
         ijbuf: vec![0.0; m.init_entries.len()],
     };
     let mut z = vec![0.0; nz];
-    z[..n].copy_from_slice(&m.y0);
+    z[..n].copy_from_slice(y_guess);
     let opts = NewtonOptions {
         max_iters: 100,
         ..NewtonOptions::default()

@@ -695,7 +695,8 @@ pub fn simulate(
     // After index reduction the dummy derivatives (accelerations, constraint forces) are
     // algebraic unknowns of a higher-index origin; like IDA's advice for such systems, they are
     // kept out of the local error test (the states still are tested).
-    sopts.suppress_alg = !m.dae.differentiated.is_empty();
+    let suppress_alg = !m.dae.differentiated.is_empty();
+    sopts.suppress_alg = suppress_alg;
     if let Some(h) = opts.max_step {
         sopts.max_step = h;
     }
@@ -745,7 +746,14 @@ pub fn simulate(
     }
     let mut k = 1u64;
     let mut t_next = interval.min(opts.stop_time);
+    // With algebraic unknowns outside the error test (after index reduction), their interpolated
+    // values between steps are not error-controlled: land a step on every output time instead,
+    // where the algebraic equations hold to Newton tolerance.
+    let exact_outputs = suppress_alg;
     loop {
+        if exact_outputs {
+            sim.set_tstop(Some(t_next));
+        }
         match sim.advance(t_next) {
             Ok(Outcome::Reached(t)) | Ok(Outcome::StopTime(t)) | Ok(Outcome::Step(t)) => {
                 let (_, y, yp) = sim.solution();
