@@ -3,7 +3,10 @@ use t2t_solve::problems::transistor_amplifier;
 use t2t_solve::{Integrator, Options, Outcome};
 
 fn main() {
-    let rtol: f64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1e-6);
+    let rtol: f64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1e-6);
     let s = transistor_amplifier::setup();
     let mut o = Options::with_tolerances(rtol, rtol);
     o.tstop = Some(s.t_end);
@@ -11,7 +14,13 @@ fn main() {
     let mut sim = Integrator::new(s.problem, 0.0, &s.y0, &s.yp0, o).unwrap();
     loop {
         let r = sim.step(s.t_end).unwrap();
-        println!("t={:.6e} h={:.6e} q={} jac={}", sim.current_time(), sim.last_step(), sim.last_order(), sim.stats().jacobian_evals);
+        println!(
+            "t={:.6e} h={:.6e} q={} jac={}",
+            sim.current_time(),
+            sim.last_step(),
+            sim.last_order(),
+            sim.stats().jacobian_evals
+        );
         if matches!(r, Outcome::StopTime(_)) {
             break;
         }

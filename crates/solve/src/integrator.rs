@@ -190,6 +190,7 @@ impl<P: DaeProblem> Integrator<P> {
             )));
         }
         pattern.validate().map_err(SolverError::InvalidPattern)?;
+        crate::linalg::check_kind(n, opts.linear_solver)?;
         let lin =
             LinearSolver::new(&pattern, opts.linear_solver).map_err(SolverError::InvalidPattern)?;
         let use_mask = opts.suppress_alg && kinds.contains(&VarKind::Algebraic);

@@ -19,6 +19,16 @@ pub enum LinearSolverKind {
     Sparse,
 }
 
+/// Rejects a forced dense solver for systems too large for n^2 storage.
+pub(crate) fn check_kind(n: usize, kind: LinearSolverKind) -> Result<(), crate::SolverError> {
+    if kind == LinearSolverKind::Dense && n > 8192 {
+        return Err(crate::SolverError::InvalidInput(format!(
+            "dense linear solver requested for n = {n} (n^2 storage); use the sparse solver"
+        )));
+    }
+    Ok(())
+}
+
 /// A singular matrix: the equation (row) and variable (column) involved, when identifiable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Singular {

@@ -299,6 +299,7 @@ fn prepare(
         )));
     }
     pattern.validate().map_err(SolverError::InvalidPattern)?;
+    crate::linalg::check_kind(n, opts.linear_solver)?;
     LinearSolver::new(pattern, opts.linear_solver).map_err(SolverError::InvalidPattern)
 }
 
