@@ -109,9 +109,10 @@ impl Options {
 pub struct Stats {
     /// Accepted steps.
     pub steps: usize,
-    /// Residual evaluations (Newton iterations, IC, root finding excluded).
+    /// Residual evaluations (integrator Newton iterations and `calc_ic`; event-function calls
+    /// are counted in `event_evals`).
     pub residual_evals: usize,
-    /// Jacobian evaluations.
+    /// Jacobian evaluations (`calc_ic` uses two per Newton iteration: cj = 0 and cj = 1).
     pub jacobian_evals: usize,
     /// Numeric LU factorizations.
     pub factorizations: usize,
