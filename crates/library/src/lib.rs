@@ -32,6 +32,7 @@ mod fluid;
 mod rotational;
 mod signals;
 mod thermal;
+mod thermofluid;
 mod util;
 
 use std::sync::Arc;
@@ -49,6 +50,18 @@ pub use rotational::{
 };
 pub use signals::{
     Add, Constant, Feedback, FirstOrder, Gain, Integrator, Limiter, Ramp, Step, TimeTable, PI,
+};
+pub use thermofluid::gas::{
+    GasCheckValve, GasDuct, GasJunction, GasMassFlowSensor, GasMassFlowSource, GasPressureSensor,
+    GasTemperatureSensor, GasValve, RamAirInlet,
+};
+pub use thermofluid::hx::{
+    HeatExchangerGasGas, HeatExchangerGasLiquid, HeatExchangerLiquidLiquid, HeatExchangerNTU,
+};
+pub use thermofluid::liquid::{
+    BearingNode, ColdPlate, LiquidBoundaryMassFlowT, LiquidBoundaryPT, LiquidBypassValve,
+    LiquidJunction, LiquidMassFlowSensor, LiquidPipe, LiquidPressureSensor, LiquidPressureSource,
+    LiquidPump, LiquidPumpShaft, LiquidTank, LiquidTemperatureSensor, LiquidValve, LiquidVolume,
 };
 pub use thermal::{
     FixedHeatFlow, FixedTemperature, HeatFlowSensor, PrescribedHeatFlow, PrescribedTemperature,
@@ -104,6 +117,38 @@ pub fn standard_components() -> Vec<Arc<dyn Component>> {
         Arc::new(GasBoundaryMassFlowT::new()),
         Arc::new(GasPlenum::new()),
         Arc::new(GasOrifice::new()),
+        // thermofluid: gas side
+        Arc::new(GasValve::new()),
+        Arc::new(GasCheckValve::new()),
+        Arc::new(GasDuct::new()),
+        Arc::new(GasJunction::new()),
+        Arc::new(RamAirInlet::new()),
+        Arc::new(GasMassFlowSource::new()),
+        Arc::new(GasTemperatureSensor::new()),
+        Arc::new(GasPressureSensor::new()),
+        Arc::new(GasMassFlowSensor::new()),
+        // thermofluid: liquid side
+        Arc::new(LiquidBoundaryPT::new()),
+        Arc::new(LiquidPressureSource::new()),
+        Arc::new(LiquidBoundaryMassFlowT::new()),
+        Arc::new(LiquidVolume::new()),
+        Arc::new(LiquidTank::new()),
+        Arc::new(LiquidPipe::new()),
+        Arc::new(LiquidValve::new()),
+        Arc::new(LiquidBypassValve::new()),
+        Arc::new(LiquidJunction::new()),
+        Arc::new(LiquidPump::new()),
+        Arc::new(LiquidPumpShaft::new()),
+        Arc::new(ColdPlate::new()),
+        Arc::new(BearingNode::new()),
+        Arc::new(LiquidTemperatureSensor::new()),
+        Arc::new(LiquidPressureSensor::new()),
+        Arc::new(LiquidMassFlowSensor::new()),
+        // thermofluid: heat exchangers
+        Arc::new(HeatExchangerGasGas::new()),
+        Arc::new(HeatExchangerGasLiquid::new()),
+        Arc::new(HeatExchangerLiquidLiquid::new()),
+        Arc::new(HeatExchangerNTU::new()),
     ]
 }
 

@@ -1,0 +1,181 @@
+//! Pump-map tables: inline list parameters or a CSV file, checked with errors naming the file
+//! and the cell.
+
+use std::path::Path;
+
+use t2t_domain::{BuildError, Builder};
+use t2t_expr::{Extrapolation, Table2D};
+
+use crate::util::invalid;
+
+/// A map `f(x1, x2)` on a grid, row-major (`f[i*x2.len() + j] = f(x1[i], x2[j])`).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Grid {
+    /// First axis (rows).
+    pub x1: Vec<f64>,
+    /// Second axis (columns).
+    pub x2: Vec<f64>,
+    /// Values, row-major.
+    pub f: Vec<f64>,
+}
+
+/// Parses a CSV map: `#` comments; the first other line is a header whose first cell is a label
+/// and whose other cells are the column breakpoints (x2); every following line is a row
+/// breakpoint (x1) followed by one value per column.
+pub(crate) fn parse_csv(text: &str, file: &str) -> Result<Grid, String> {
+    let mut x1 = Vec::new();
+    let mut x2: Option<Vec<f64>> = None;
+    let mut f = Vec::new();
+    for (ln, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let row = ln + 1;
+        let num = |c: usize, s: &str| -> Result<f64, String> {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    format!("{file}: line {row}, column {}: `{s}` is not a finite number", c + 1)
+                })
+        };
+        match &x2 {
+            None => {
+                if cells.len() < 2 {
+                    return Err(format!(
+                        "{file}: line {row}: header needs a label and at least one column breakpoint"
+                    ));
+                }
+                let mut v = Vec::new();
+                for (c, s) in cells.iter().enumerate().skip(1) {
+                    v.push(num(c, s)?);
+                }
+                x2 = Some(v);
+            }
+            Some(h) => {
+                if cells.len() != h.len() + 1 {
+                    return Err(format!(
+                        "{file}: line {row}: {} cells, expected {} (row breakpoint + one per column)",
+                        cells.len(),
+                        h.len() + 1
+                    ));
+                }
+                x1.push(num(0, cells[0])?);
+                for (c, s) in cells.iter().enumerate().skip(1) {
+                    f.push(num(c, s)?);
+                }
+            }
+        }
+    }
+    let x2 = x2.ok_or_else(|| format!("{file}: no header line"))?;
+    if x1.is_empty() {
+        return Err(format!("{file}: no data rows"));
+    }
+    Ok(Grid { x1, x2, f })
+}
+
+/// Checks the grid: axes strictly increasing, sizes consistent, values finite, and values
+/// non-increasing along the first axis (`decreasing_in_x1`, e.g. pump flow vs pressure ratio).
+/// `what` names the source (file or parameters) in messages.
+pub(crate) fn check_grid(g: &Grid, what: &str, decreasing_in_x1: bool) -> Result<(), String> {
+    for (axis, v) in [("row (first-axis)", &g.x1), ("column (second-axis)", &g.x2)] {
+        if v.is_empty() {
+            return Err(format!("{what}: {axis} breakpoints are empty"));
+        }
+        for i in 1..v.len() {
+            if v[i] <= v[i - 1] {
+                return Err(format!(
+                    "{what}: {axis} breakpoints must strictly increase: entry {} ({}) is not greater than entry {} ({})",
+                    i + 1,
+                    v[i],
+                    i,
+                    v[i - 1]
+                ));
+            }
+        }
+    }
+    let n2 = g.x2.len();
+    if g.f.len() != g.x1.len() * n2 {
+        return Err(format!(
+            "{what}: {} values for a {} x {} grid",
+            g.f.len(),
+            g.x1.len(),
+            n2
+        ));
+    }
+    if let Some(i) = g.f.iter().position(|v| !v.is_finite()) {
+        return Err(format!(
+            "{what}: value at row {}, column {} is not finite",
+            i / n2 + 1,
+            i % n2 + 1
+        ));
+    }
+    if decreasing_in_x1 {
+        for i in 1..g.x1.len() {
+            for j in 0..n2 {
+                if g.f[i * n2 + j] > g.f[(i - 1) * n2 + j] {
+                    return Err(format!(
+                        "{what}: not monotone: value at row {}, column {} ({}) exceeds the one above it ({}); flow must not increase with pressure ratio",
+                        i + 1,
+                        j + 1,
+                        g.f[i * n2 + j],
+                        g.f[(i - 1) * n2 + j]
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The pump map of a component: from `map_file` (CSV, absolute or relative to the current
+/// directory) when that text parameter is not empty, else from the list parameters `pr`,
+/// `speed` and `m_flow_map` (row-major: one row per pressure ratio).
+pub(crate) fn pump_map(b: &Builder<'_>) -> Result<Table2D, BuildError> {
+    let file = b.text("map_file")?.to_string();
+    let g = if file.is_empty() {
+        Grid {
+            x1: b.list("pr")?.to_vec(),
+            x2: b.list("speed")?.to_vec(),
+            f: b.list("m_flow_map")?.to_vec(),
+        }
+    } else {
+        let text = std::fs::read_to_string(Path::new(&file))
+            .map_err(|e| invalid("map_file", format!("cannot read `{file}`: {e}")))?;
+        parse_csv(&text, &file).map_err(|m| invalid("map_file", m))?
+    };
+    let what = if file.is_empty() {
+        "pump map (params pr, speed, m_flow_map)".to_string()
+    } else {
+        file.clone()
+    };
+    check_grid(&g, &what, true).map_err(|m| invalid("m_flow_map", m))?;
+    Table2D::new(g.x1, g.x2, g.f, Extrapolation::Linear)
+        .map_err(|e| invalid("m_flow_map", format!("{what}: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_parses_and_errors_name_the_cell() {
+        let g = parse_csv("# map\npr, 1000, 2000\n1.0, 1.0, 2.0\n2.0, 0.5, 1.5\n", "m.csv").unwrap();
+        assert_eq!(g.x1, vec![1.0, 2.0]);
+        assert_eq!(g.x2, vec![1000.0, 2000.0]);
+        assert_eq!(g.f, vec![1.0, 2.0, 0.5, 1.5]);
+        check_grid(&g, "m.csv", true).unwrap();
+        let e = parse_csv("pr, 1000\n1.0, x\n", "m.csv").unwrap_err();
+        assert!(e.contains("m.csv: line 2, column 2"), "{e}");
+        let e = parse_csv("pr, 1000, 2000\n1.0, 1.0\n", "m.csv").unwrap_err();
+        assert!(e.contains("line 2"), "{e}");
+        let g = parse_csv("pr, 1000\n2.0, 1.0\n1.0, 2.0\n", "m.csv").unwrap();
+        let e = check_grid(&g, "m.csv", true).unwrap_err();
+        assert!(e.contains("strictly increase: entry 2"), "{e}");
+        let g = parse_csv("pr, 1000\n1.0, 1.0\n2.0, 2.0\n", "m.csv").unwrap();
+        let e = check_grid(&g, "m.csv", true).unwrap_err();
+        assert!(e.contains("row 2, column 1"), "{e}");
+    }
+}
