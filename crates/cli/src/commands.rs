@@ -50,7 +50,10 @@ fn warn(msg: &str) {
 
 fn load_and_compile(m: &ModelArgs) -> Result<engine::Compiled, CliError> {
     let model = engine::load(&m.model).map_err(|f| CliError::Model(f.diagnostics))?;
-    let opts = engine::CompileOptions { set: m.set.clone() };
+    let opts = engine::CompileOptions {
+        set: m.set.clone(),
+        ..Default::default()
+    };
     engine::compile(&model, &opts).map_err(|f| CliError::Model(f.diagnostics))
 }
 
@@ -180,6 +183,8 @@ pub fn run(a: &RunArgs, interrupt: &AtomicBool) -> Result<(), CliError> {
         .unwrap_or_else(|| PathBuf::from("out").join(model_stem(model_path)));
     std::fs::create_dir_all(&dir).map_err(|e| CliError::io("create directory", &dir, e))?;
 
+    // `..d`: options the facade may add later keep their defaults.
+    #[allow(clippy::needless_update)]
     let opts = engine::SimOptions {
         stop_time,
         rtol,
@@ -187,6 +192,7 @@ pub fn run(a: &RunArgs, interrupt: &AtomicBool) -> Result<(), CliError> {
         output_interval,
         vars: record,
         max_step: a.max_step.or(exp.max_step),
+        ..d
     };
     let mut progress = Progress::new(stop_time);
     let outcome = engine::simulate(&c, &opts, &mut |t| {
@@ -362,7 +368,12 @@ pub fn info_text(d: &t2t_domain::ComponentDecl) -> String {
     };
     let _ = writeln!(out, "{}{cat}", d.name);
     for l in d.doc.trim().lines() {
-        let _ = writeln!(out, "  {l}");
+        let l = l.trim_end();
+        if l.is_empty() {
+            out.push('\n');
+        } else {
+            let _ = writeln!(out, "  {l}");
+        }
     }
     if !d.ports.is_empty() {
         out.push_str("\nports:\n");

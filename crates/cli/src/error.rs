@@ -98,7 +98,11 @@ impl fmt::Display for CliError {
                         write!(f, "error: {d}")?;
                     }
                 }
-                let n = diags.len();
+                let n = diags
+                    .iter()
+                    .filter(|d| !d.trim_start().starts_with("warning"))
+                    .count()
+                    .max(1);
                 write!(
                     f,
                     "\n\nerror: the model has {n} error{}",
