@@ -42,3 +42,72 @@ pub(crate) fn fill_dense(n: usize, values: &mut [f64], a: &[[f64; 8]; 8]) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::DaeProblem;
+
+    /// Compares the analytic dF/dy + cj dF/dy' with central differences at (t, y, yp).
+    fn check_jacobian<P: DaeProblem>(p: &mut P, t: f64, y: &[f64], yp: &[f64], name: &str) {
+        let n = p.size();
+        let pat = p.jacobian_pattern();
+        pat.validate().unwrap();
+        let cj = 37.0;
+        let mut vals = vec![0.0; pat.nnz()];
+        p.jacobian(t, y, yp, cj, &mut vals).unwrap();
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        for j in 0..n {
+            let eps = 1e-6 * (1.0 + y[j].abs());
+            let (mut y1, mut y2) = (y.to_vec(), y.to_vec());
+            y1[j] += eps;
+            y2[j] -= eps;
+            let (mut p1, mut p2) = (yp.to_vec(), yp.to_vec());
+            p1[j] += cj * eps;
+            p2[j] -= cj * eps;
+            p.residual(t, &y1, &p1, &mut rp).unwrap();
+            p.residual(t, &y2, &p2, &mut rm).unwrap();
+            for i in 0..n {
+                let fd = (rp[i] - rm[i]) / (2.0 * eps);
+                let an = pat.position(i, j).map(|k| vals[k]).unwrap_or(0.0);
+                let scale = 1.0 + an.abs().max(fd.abs());
+                assert!(
+                    (fd - an).abs() <= 1e-5 * scale,
+                    "{name}: J[{i},{j}] analytic {an} vs finite difference {fd}"
+                );
+            }
+        }
+    }
+
+    fn perturbed(y: &[f64]) -> Vec<f64> {
+        y.iter()
+            .enumerate()
+            .map(|(i, v)| v * (1.0 + 0.01 * (i as f64 + 1.0)) + 1e-3)
+            .collect()
+    }
+
+    #[test]
+    fn analytic_jacobians_match_finite_differences() {
+        let mut s = robertson::setup();
+        let y = perturbed(&s.y0);
+        check_jacobian(&mut s.problem, 0.0, &y, &s.yp0, "robertson");
+        let mut s = hires::setup();
+        let y = perturbed(&s.y0);
+        check_jacobian(&mut s.problem, 0.0, &y, &s.yp0, "hires");
+        let mut s = transistor_amplifier::setup();
+        let y = perturbed(&s.y0);
+        check_jacobian(&mut s.problem, 0.01, &y, &s.yp0, "transistor_amplifier");
+        let mut s = akzo_nobel::setup();
+        let y = perturbed(&s.y0);
+        check_jacobian(&mut s.problem, 0.0, &y, &s.yp0, "akzo_nobel");
+        let mut s = heat1d::setup(7);
+        let y = perturbed(&s.y0);
+        check_jacobian(&mut s.problem, 0.0, &y, &s.yp0, "heat1d");
+        let mut s = brusselator1d::setup(6);
+        let y = perturbed(&s.y0);
+        check_jacobian(&mut s.problem, 0.0, &y, &s.yp0, "brusselator1d");
+        let mut s = bouncing_ball::setup();
+        let y = perturbed(&s.y0);
+        check_jacobian(&mut s.problem, 0.0, &y, &s.yp0, "bouncing_ball");
+    }
+}
