@@ -346,3 +346,67 @@ fn general_nonlinear_system_and_failure_report() {
         Err(SolverError::InvalidInput(_))
     ));
 }
+
+/// 40 unknowns (sparse path): y_i' = -y_i for i < 39, but the last equation 0 = y_0 - 1 does
+/// not involve y_39, so variable 39 appears in no equation (structurally singular).
+struct Dangling;
+impl DaeProblem for Dangling {
+    fn size(&self) -> usize {
+        40
+    }
+    fn var_kinds(&self, k: &mut [VarKind]) {
+        k.fill(VarKind::Differential);
+        k[39] = VarKind::Algebraic;
+    }
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), ResidualError> {
+        for i in 0..39 {
+            r[i] = yp[i] + y[i];
+        }
+        r[39] = y[0] - 1.0;
+        Ok(())
+    }
+    fn jacobian_pattern(&self) -> Sparsity {
+        let mut e: Vec<(usize, usize)> = (0..39).map(|i| (i, i)).collect();
+        e.push((39, 0));
+        Sparsity::from_entries(40, &e)
+    }
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        cj: f64,
+        v: &mut [f64],
+    ) -> Result<(), ResidualError> {
+        // Column 0 holds rows 0 and 39, columns 1..38 their diagonal; column 39 is empty.
+        v[0] = 1.0 + cj;
+        v[1] = 1.0;
+        for x in v[2..].iter_mut() {
+            *x = 1.0 + cj;
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn structurally_singular_sparse_system_names_the_variable() {
+    let mut y0 = vec![1.0; 40];
+    y0[39] = 0.0;
+    let mut yp0 = vec![-1.0; 40];
+    yp0[39] = 0.0;
+    let mut sim = Integrator::new(Dangling, 0.0, &y0, &yp0, Options::default()).unwrap();
+    assert!(!sim.uses_dense_solver());
+    match sim.advance(1.0) {
+        Err(SolverError::SingularMatrix { col, row, .. }) => {
+            assert_eq!(col, Some(39));
+            assert_eq!(row, None);
+        }
+        other => panic!("expected a singular matrix error, got {other:?}"),
+    }
+}
