@@ -27,7 +27,8 @@ fn run_compiled(c: &t2t::Compiled) -> t2t::Results {
 }
 
 fn col<'a>(r: &'a t2t::Results, name: &str) -> &'a [f64] {
-    r.column(name).unwrap_or_else(|| panic!("no column {name}; have {:?}", r.names))
+    r.column(name)
+        .unwrap_or_else(|| panic!("no column {name}; have {:?}", r.names))
 }
 
 /// Complete elliptic integral of the first kind K(k) by the arithmetic-geometric mean
@@ -49,8 +50,12 @@ fn upward_zero_crossings(t: &[f64], x: &[f64], v: &[f64]) -> Vec<f64> {
         if x[i - 1] < 0.0 && x[i] >= 0.0 {
             let h = t[i] - t[i - 1];
             let p = |s: f64| {
-                let (h00, h10, h01, h11) =
-                    (2.0 * s.powi(3) - 3.0 * s * s + 1.0, s.powi(3) - 2.0 * s * s + s, -2.0 * s.powi(3) + 3.0 * s * s, s.powi(3) - s * s);
+                let (h00, h10, h01, h11) = (
+                    2.0 * s.powi(3) - 3.0 * s * s + 1.0,
+                    s.powi(3) - 2.0 * s * s + s,
+                    -2.0 * s.powi(3) + 3.0 * s * s,
+                    s.powi(3) - s * s,
+                );
                 h00 * x[i - 1] + h10 * h * v[i - 1] + h01 * x[i] + h11 * h * v[i]
             };
             let (mut lo, mut hi) = (0.0, 1.0);
@@ -73,7 +78,13 @@ fn index3_pendulum_keeps_the_constraint_energy_and_exact_period() {
     let (c, r) = run("models/examples/pendulum.ron");
     assert_eq!(c.experiment().rtol, Some(1e-8));
     assert_eq!(c.experiment().stop_time, Some(10.0));
-    let (t, x, y, vx, vy) = (&r.time, col(&r, "p.x"), col(&r, "p.y"), col(&r, "p.vx"), col(&r, "p.vy"));
+    let (t, x, y, vx, vy) = (
+        &r.time,
+        col(&r, "p.x"),
+        col(&r, "p.y"),
+        col(&r, "p.vx"),
+        col(&r, "p.vy"),
+    );
     let (l, g, m) = (1.0, 9.81, 1.0);
     let e0 = m * g * y[0] + 0.5 * m * (vx[0] * vx[0] + vy[0] * vy[0]);
     let mut worst_c: f64 = 0.0;
@@ -90,7 +101,10 @@ fn index3_pendulum_keeps_the_constraint_energy_and_exact_period() {
     let cross = upward_zero_crossings(t, x, vx);
     assert!(cross.len() >= 4, "{cross:?}");
     let period = (cross[cross.len() - 1] - cross[0]) / (cross.len() - 1) as f64;
-    assert!(((period - exact) / exact).abs() < 1e-6, "period {period} vs exact {exact}");
+    assert!(
+        ((period - exact) / exact).abs() < 1e-6,
+        "period {period} vs exact {exact}"
+    );
     let report = c.structure_report();
     assert!(report.contains("2x  x^2 + y^2 = L^2"), "{report}");
 }
@@ -103,7 +117,11 @@ fn parallel_capacitors_charge_as_one() {
         let v = col(&r, name);
         for (i, &t) in r.time.iter().enumerate() {
             let exact = 10.0 * (1.0 - (-t / tau).exp());
-            assert!((v[i] - exact).abs() <= 1e-6 * 10.0, "{name} at {t}: {} vs {exact}", v[i]);
+            assert!(
+                (v[i] - exact).abs() <= 1e-6 * 10.0,
+                "{name} at {t}: {} vs {exact}",
+                v[i]
+            );
         }
     }
 }
@@ -135,7 +153,11 @@ fn speed_driven_inertia_needs_torque_j_dw_dt() {
     let (j, a, w) = (0.5, 10.0, 2.0);
     for (i, &t) in r.time.iter().enumerate() {
         let exact = j * a * w * (w * t).cos();
-        assert!((tau[i] - exact).abs() <= 1e-6 * j * a * w, "tau at {t}: {} vs {exact}", tau[i]);
+        assert!(
+            (tau[i] - exact).abs() <= 1e-6 * j * a * w,
+            "tau at {t}: {} vs {exact}",
+            tau[i]
+        );
     }
 }
 
@@ -146,17 +168,26 @@ fn arbitrarily_high_structural_index_model_simulates() {
     for (i, &t) in r.time.iter().enumerate() {
         // v3 = R i = -R sin t; C der(v1) = C der(v3) + i  =>  v1 = cos t - sin t - 1 (R = C = 1).
         assert!((v3[i] + t.sin()).abs() < 1e-6, "v3 at {t}");
-        assert!((v1[i] - (t.cos() - t.sin() - 1.0)).abs() < 1e-6, "v1 at {t}: {}", v1[i]);
+        assert!(
+            (v1[i] - (t.cos() - t.sin() - 1.0)).abs() < 1e-6,
+            "v1 at {t}: {}",
+            v1[i]
+        );
     }
 }
 
 #[test]
 fn structurally_singular_model_names_equations_and_variables() {
     let model = t2t::load(&model_path("models/tests/ok/idx_singular.ron")).unwrap();
-    let err = t2t::compile(&model, &t2t::CompileOptions::default()).unwrap_err().to_string();
+    let err = t2t::compile(&model, &t2t::CompileOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("under-determined"), "{err}");
     assert!(err.contains("s.y1") || err.contains("s.y2"), "{err}");
-    assert!(err.contains("der(x)*y1 + x") || err.contains("40*x + x^2 - y2"), "{err}");
+    assert!(
+        err.contains("der(x)*y1 + x") || err.contains("40*x + x^2 - y2"),
+        "{err}"
+    );
     assert!(err.contains("idx_singular.ron:"), "{err}");
 }
 
@@ -169,7 +200,13 @@ fn mtk_tearing_chain_tears_to_one_residual_and_solves() {
     let last = r.time.len() - 1;
     let u: Vec<f64> = (1..=5).map(|k| col(&r, &format!("c.u{k}"))[last]).collect();
     let hyp = |a: f64, b: f64| (a * a + b * b).sqrt();
-    let res = [u[0] - u[4].sin(), u[1] - u[0].cos(), u[2] - hyp(u[0], u[1]), u[3] - hyp(u[1], u[2]), u[4] - hyp(u[3], u[0])];
+    let res = [
+        u[0] - u[4].sin(),
+        u[1] - u[0].cos(),
+        u[2] - hyp(u[0], u[1]),
+        u[3] - hyp(u[1], u[2]),
+        u[4] - hyp(u[3], u[0]),
+    ];
     for (k, r) in res.iter().enumerate() {
         assert!(r.abs() < 1e-10, "residual {k} = {r:e}");
     }
@@ -177,7 +214,10 @@ fn mtk_tearing_chain_tears_to_one_residual_and_solves() {
 
 #[test]
 fn inconsistent_fixed_starts_of_an_index2_model_name_the_conflict() {
-    let c = compile_with("models/tests/ok/idx_inconsistent_start.ron", &t2t::CompileOptions::default());
+    let c = compile_with(
+        "models/tests/ok/idx_inconsistent_start.ron",
+        &t2t::CompileOptions::default(),
+    );
     let out = t2t::simulate(&c, &t2t::SimOptions::default(), &mut |_| true);
     let err = out.error.expect("must fail");
     assert!(err.contains("inconsistent initial conditions"), "{err}");
@@ -194,24 +234,49 @@ fn steady_state_initialization_starts_at_rest() {
     assert!((t2[0] - 320.0).abs() < 1e-9 * 320.0, "{}", t2[0]);
     // All derivatives vanish: the temperatures do not move over the run.
     for i in 0..r.time.len() {
-        assert!((t1[i] - t1[0]).abs() < 1e-9 * 330.0 && (t2[i] - t2[0]).abs() < 1e-9 * 320.0, "moved at {}", r.time[i]);
+        assert!(
+            (t1[i] - t1[0]).abs() < 1e-9 * 330.0 && (t2[i] - t2[0]).abs() < 1e-9 * 320.0,
+            "moved at {}",
+            r.time[i]
+        );
     }
 }
 
 #[test]
 fn trim_finds_the_valve_opening_that_holds_the_temperature_target() {
-    let opts = t2t::CompileOptions { free: vec!["hot.A".into()], ..Default::default() };
+    let opts = t2t::CompileOptions {
+        free: vec!["hot.A".into()],
+        ..Default::default()
+    };
     let c = compile_with("models/tests/ok/trim_mixing_valve.ron", &opts);
     let r = run_compiled(&c);
-    let (tt, mh, mc) = (col(&r, "tank.T"), col(&r, "hot.m_flow"), col(&r, "cold.m_flow"));
+    let (tt, mh, mc) = (
+        col(&r, "tank.T"),
+        col(&r, "hot.m_flow"),
+        col(&r, "cold.m_flow"),
+    );
     let area = col(&r, "hot.A");
     for i in 0..r.time.len() {
-        assert!((tt[i] - 400.0).abs() < 1e-6 * 400.0, "T = {} at {}", tt[i], r.time[i]);
+        assert!(
+            (tt[i] - 400.0).abs() < 1e-6 * 400.0,
+            "T = {} at {}",
+            tt[i],
+            r.time[i]
+        );
         // Independent check: the steady energy balance with equal cp needs equal flows.
-        assert!((mh[i] - mc[i]).abs() < 1e-6 * mc[i].abs(), "flows {} vs {}", mh[i], mc[i]);
+        assert!(
+            (mh[i] - mc[i]).abs() < 1e-6 * mc[i].abs(),
+            "flows {} vs {}",
+            mh[i],
+            mc[i]
+        );
     }
     // Same upstream pressure and back pressure on both valves, so m ~ A / sqrt(T0): equal flows
     // need A_hot = A_cold sqrt(T_hot / T_cold).
     let expected = 1e-5 * (500.0f64 / 300.0).sqrt();
-    assert!((area[0] - expected).abs() < 1e-6 * expected, "hot.A = {} vs {expected}", area[0]);
+    assert!(
+        (area[0] - expected).abs() < 1e-6 * expected,
+        "hot.A = {} vs {expected}",
+        area[0]
+    );
 }

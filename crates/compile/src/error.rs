@@ -165,7 +165,7 @@ pub enum CompileError {
         anchor: Anchor,
     },
     /// Structurally over-determined: these equations constrain fewer variables than their number.
-    #[error("the model is over-determined: {} equations for {} unknowns in this subset", equations.len(), variables.len())]
+    #[error("the model is over-determined: {} equation(s) for {} unknown(s) in this subset", equations.len(), variables.len())]
     OverDetermined {
         /// The equations of the offending subset.
         equations: Vec<EqRef>,
@@ -175,7 +175,7 @@ pub enum CompileError {
         totals: (usize, usize),
     },
     /// Structurally under-determined: these variables are not determined by the equations.
-    #[error("the model is under-determined: {} unknowns for {} equations in this subset", variables.len(), equations.len())]
+    #[error("the model is under-determined: {} unknown(s) for {} equation(s) in this subset", variables.len(), equations.len())]
     UnderDetermined {
         /// The equations of the offending subset.
         equations: Vec<EqRef>,

@@ -156,7 +156,11 @@ impl SpanIndex {
                         _ => d = d.with_note(format!("equation of {where_}: {}", eq.text)),
                     }
                 }
-                d = d.with_note(format!("variables: {}", variables.join(", ")));
+                d = d.with_note(if variables.is_empty() {
+                    "variables: none left: every variable of these equations is already fixed by other equations (constants or aliases)".to_string()
+                } else {
+                    format!("variables: {}", variables.join(", "))
+                });
                 d = d.with_note(format!(
                     "the whole model has {} equations for {} unknowns",
                     totals.0, totals.1
@@ -181,7 +185,11 @@ impl SpanIndex {
                     d = d.with_note(format!("equation of {where_}: {}", eq.text));
                 }
                 if !variables.is_empty() {
-                    d = d.with_note(format!("variables: {}", variables.join(", ")));
+                    d = d.with_note(if variables.is_empty() {
+                    "variables: none left: every variable of these equations is already fixed by other equations (constants or aliases)".to_string()
+                } else {
+                    format!("variables: {}", variables.join(", "))
+                });
                 }
             }
             _ => {}
@@ -275,8 +283,15 @@ pub fn instantiate_with(
     for (i, used) in ctx.used_free.iter().enumerate() {
         if !used {
             ctx.diags.push(
-                Diagnostic::error(cc::OVERRIDE, format!("free parameter `{}`: no real component parameter with this path", ctx.free[i]), root.span)
-                    .with_hint("free parameters are component parameters by full path, e.g. `valve.A`"),
+                Diagnostic::error(
+                    cc::OVERRIDE,
+                    format!(
+                        "free parameter `{}`: no real component parameter with this path",
+                        ctx.free[i]
+                    ),
+                    root.span,
+                )
+                .with_hint("free parameters are component parameters by full path, e.g. `valve.A`"),
             );
         }
     }
