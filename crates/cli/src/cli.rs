@@ -13,7 +13,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 /// Exit codes: 0 success, 1 model error, 2 usage error, 3 solver failure (results up to the
 /// failure are written), 130 interrupted (results so far are written).
 #[derive(Debug, Parser)]
-#[command(name = "t2t", version, about, long_about = None, propagate_version = true)]
+#[command(name = "t2t", version, propagate_version = true)]
 pub struct Cli {
     /// The command to run.
     #[command(subcommand)]
@@ -27,7 +27,7 @@ pub enum Command {
     Run(RunArgs),
     /// Compile a model without simulating it and print its structure summary.
     Check(CheckArgs),
-    /// Print the model's equation/variable graph in Graphviz DOT.
+    /// Print the model's component connection graph in Graphviz DOT.
     Graph(GraphArgs),
     /// List the component types, grouped by category.
     List,
@@ -76,7 +76,7 @@ pub struct RunArgs {
     /// Absolute tolerance (default: the model's experiment, else 1e-8).
     #[arg(long, value_name = "A", value_parser = parse_positive)]
     pub atol: Option<f64>,
-    /// Output interval in s (default: the model's experiment, else the solver's choice).
+    /// Output interval in s (default: the model's experiment, else stop time / 500).
     #[arg(long, value_name = "DT", value_parser = parse_positive)]
     pub output_interval: Option<f64>,
     /// Largest solver step in s (default: the model's experiment, else unlimited).

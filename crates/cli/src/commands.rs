@@ -258,10 +258,11 @@ pub fn run(a: &RunArgs, interrupt: &AtomicBool) -> Result<(), CliError> {
     let _ = writeln!(out, "  wall time  {:.3} s", st.wall_s);
     let _ = writeln!(
         out,
-        "  results    {} ({} rows x {} variables)",
+        "  results    {} ({} rows x {} variable{})",
         file.display(),
         results.len(),
-        results.names.len()
+        results.names.len(),
+        if results.names.len() == 1 { "" } else { "s" }
     );
     if written.len() > 1 {
         let plots: Vec<String> = written[1..]

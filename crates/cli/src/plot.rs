@@ -17,6 +17,8 @@ static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 const FAMILY: &str = "sans-serif";
 const WIDTH: u32 = 1000;
 const HEIGHT: u32 = 600;
+/// Height of each panel when a figure has several units.
+const PANEL_HEIGHT: u32 = 330;
 /// Longest series drawn point by point; longer ones are thinned evenly (keeping the last point).
 const MAX_POINTS: usize = 4000;
 
@@ -75,14 +77,21 @@ pub fn plot_group(
         ));
     }
     ensure_font()?;
+    // One panel per unit, stacked.
+    let n_panels = panels(&sel).len() as u32;
+    let height = if n_panels <= 1 {
+        HEIGHT
+    } else {
+        40 + PANEL_HEIGHT * n_panels
+    };
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
     {
-        let root = BitMapBackend::new(&png, (WIDTH, HEIGHT)).into_drawing_area();
+        let root = BitMapBackend::new(&png, (WIDTH, height)).into_drawing_area();
         draw(&root, &sel, title).map_err(|e| format!("cannot draw `{}`: {e}", png.display()))?;
     }
     {
-        let root = SVGBackend::new(&svg, (WIDTH, HEIGHT)).into_drawing_area();
+        let root = SVGBackend::new(&svg, (WIDTH, height)).into_drawing_area();
         draw(&root, &sel, title).map_err(|e| format!("cannot draw `{}`: {e}", svg.display()))?;
     }
     Ok(vec![png, svg])
@@ -107,8 +116,8 @@ fn label(name: &str, unit: &str) -> String {
     }
 }
 
-/// The y-axis label: the variable with its unit for one variable, the common unit for several,
-/// or a pointer to the legend when units differ.
+/// The y-axis label of a panel: the variable with its unit for one variable, else the common
+/// unit (panels hold one unit each; mixed units only if called on a mixed set).
 pub fn y_label(sel: &Results) -> String {
     if sel.names.len() == 1 {
         return label(&sel.names[0], &sel.units[0]);
@@ -147,22 +156,42 @@ fn range(values: impl Iterator<Item = f64>, pad: bool) -> (f64, f64) {
     }
 }
 
-/// Compact tick labels: plain for moderate magnitudes, scientific otherwise.
-pub fn tick(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if (1e-3..1e5).contains(&a) {
-        let s = format!("{v:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        if s == "-0" {
-            "0".into()
-        } else {
-            s.to_string()
-        }
-    } else {
-        format!("{v:.2e}")
+/// Tick labels for an axis spanning `lo..hi`: scientific when the magnitudes are very small or
+/// large, else plain decimals with as many digits as the tick spacing needs (same style on the
+/// whole axis).
+pub fn tick(v: f64, lo: f64, hi: f64) -> String {
+    let mag = lo.abs().max(hi.abs());
+    let step = ((hi - lo) / 10.0).abs();
+    if v == 0.0 || v.abs() < 1e-12 * mag {
+        return "0".into();
     }
+    if !(1e-3..1e6).contains(&mag) || !step.is_normal() {
+        return format!("{v:.2e}");
+    }
+    let decimals = (-step.log10().floor() + 1.0).clamp(0.0, 12.0) as usize;
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+/// Groups the variables by unit, in order of first appearance: one panel per unit.
+fn panels(sel: &Results) -> Vec<Vec<usize>> {
+    let mut out: Vec<(String, Vec<usize>)> = Vec::new();
+    for (i, u) in sel.units.iter().enumerate() {
+        match out.iter_mut().find(|(v, _)| v == u) {
+            Some((_, idx)) => idx.push(i),
+            None => out.push((u.clone(), vec![i])),
+        }
+    }
+    out.into_iter().map(|(_, idx)| idx).collect()
 }
 
 /// Runs of consecutive finite points, thinned to at most [`MAX_POINTS`] overall.
@@ -190,26 +219,46 @@ fn draw<DB: DrawingBackend>(
     title: &str,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
+    let groups = panels(sel);
+    let root = root.titled(title, (FAMILY, 22))?;
+    let areas = root.split_evenly((groups.len(), 1));
     let (t0, t1) = range(sel.time.iter().copied(), false);
+    for (area, idx) in areas.iter().zip(&groups) {
+        let part = subset(sel, idx);
+        draw_panel(area, &part, idx[0], t0, t1)?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    sel: &Results,
+    color_offset: usize,
+    t0: f64,
+    t1: f64,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (y0, y1) = range(sel.columns.iter().flatten().copied(), true);
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, (FAMILY, 22))
-        .margin(15)
-        .x_label_area_size(50)
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .margin_right(30)
+        .x_label_area_size(45)
         .y_label_area_size(85)
         .build_cartesian_2d(t0..t1, y0..y1)?;
+    let xfmt = move |v: &f64| tick(*v, t0, t1);
+    let yfmt = move |v: &f64| tick(*v, y0, y1);
     chart
         .configure_mesh()
         .x_desc("time [s]")
         .y_desc(y_label(sel))
         .label_style((FAMILY, 14))
         .axis_desc_style((FAMILY, 16))
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
-        .light_line_style(RGBColor(235, 235, 235))
+        .x_label_formatter(&xfmt)
+        .y_label_formatter(&yfmt)
+        .light_line_style(RGBColor(240, 240, 240))
         .draw()?;
     for (i, (name, col)) in sel.names.iter().zip(&sel.columns).enumerate() {
-        let color = Palette99::pick(i).to_rgba();
+        let color = Palette99::pick(color_offset + i).to_rgba();
         let segs = segments(&sel.time, col);
         for (k, seg) in segs.into_iter().enumerate() {
             let s = chart.draw_series(LineSeries::new(seg, color.stroke_width(2)))?;
@@ -227,8 +276,17 @@ fn draw<DB: DrawingBackend>(
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperRight)
         .draw()?;
-    root.present()?;
     Ok(())
+}
+
+/// The columns `idx` of `r` as results of their own.
+fn subset(r: &Results, idx: &[usize]) -> Results {
+    Results {
+        names: idx.iter().map(|&i| r.names[i].clone()).collect(),
+        units: idx.iter().map(|&i| r.units[i].clone()).collect(),
+        time: r.time.clone(),
+        columns: idx.iter().map(|&i| r.columns[i].clone()).collect(),
+    }
 }
 
 #[cfg(test)]
@@ -278,8 +336,13 @@ mod tests {
             file_stem(&["*.T".into(), "C1.v".into()], 0, 2),
             "plot_all.T+C1.v"
         );
-        assert_eq!(tick(0.5), "0.5");
-        assert_eq!(tick(1e-7), "1.00e-7");
+        assert_eq!(tick(0.5, 0.0, 1.0), "0.5");
+        assert_eq!(tick(0.0005, 0.0, 0.005), "0.0005");
+        assert_eq!(tick(0.001, 0.0, 0.005), "0.001");
+        assert_eq!(tick(1e-7, 0.0, 1e-6), "1.00e-7");
+        assert_eq!(tick(300.0, 290.0, 310.0), "300");
+        assert_eq!(tick(-0.0, -1.0, 1.0), "0");
+        assert_eq!(panels(&r), vec![vec![0], vec![1], vec![2]]);
         assert_eq!(range([2.0, 2.0].into_iter(), true), (1.9, 2.1));
         assert_eq!(segments(&[0.0, 1.0, 2.0], &[1.0, f64::NAN, 3.0]).len(), 2);
     }
