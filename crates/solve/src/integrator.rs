@@ -7,7 +7,7 @@
 
 use crate::error::SolverError;
 use crate::linalg::{LinearSolver, Singular};
-use crate::options::{Options, Stats};
+use crate::options::{Options, Stats, Tolerance};
 use crate::problem::{DaeProblem, Direction, ResidualError, Sparsity, VarKind};
 
 const MXORDP1: usize = 6;
@@ -56,6 +56,8 @@ pub struct Integrator<P: DaeProblem> {
     use_mask: bool,
     rtol: Vec<f64>,
     atol: Vec<f64>,
+    /// (rtol, atol) when both are scalars (saves two memory streams per step).
+    scalar_tol: Option<(f64, f64)>,
     ewt: Vec<f64>,
     // BDF history.
     phi: Vec<Vec<f64>>,
@@ -214,6 +216,10 @@ impl<P: DaeProblem> Integrator<P> {
             kinds,
             err_mask,
             use_mask,
+            scalar_tol: match (&opts.rtol, &opts.atol) {
+                (Tolerance::Scalar(r), Tolerance::Scalar(a)) => Some((*r, *a)),
+                _ => None,
+            },
             rtol,
             atol,
             ewt: vec![0.0; n],
@@ -1166,7 +1172,10 @@ impl<P: DaeProblem> Integrator<P> {
                 acc += phi[j][i];
                 phi[j][i] = acc;
             }
-            self.ewt[i] = 1.0 / (self.rtol[i] * acc.abs() + self.atol[i]);
+            self.ewt[i] = match self.scalar_tol {
+                Some((r, a)) => 1.0 / (r * acc.abs() + a),
+                None => 1.0 / (self.rtol[i] * acc.abs() + self.atol[i]),
+            };
         }
     }
 
