@@ -216,7 +216,7 @@ pub fn parse_key_value(s: &str) -> Result<(String, f64), String> {
 /// Parses a `--set PATH=VALUE` override: PATH is a dotted netlist path of identifiers (indices
 /// like `node[2]` allowed), VALUE a finite number.
 pub fn parse_set(s: &str) -> Result<(String, f64), String> {
-    let (path, v) = parse_key_value(s)?;
+    let (path, v) = parse_key_value(s).map_err(|e| e.replace("KEY=VALUE", "PATH=VALUE"))?;
     let ok = path.split('.').all(|seg| {
         let name = seg.split('[').next().unwrap_or("");
         let mut chars = name.chars();
