@@ -6,7 +6,7 @@ use t2t_domain::{BuildError, Builder, ComponentDecl, Domain, ParamDecl, PortDecl
 use t2t_media::atmos::{atmosphere_function, flight_function, AtmosQuantity, FlightQuantity};
 use t2t_media::flow::{orifice_function, OrificeGas};
 
-use super::let_text;
+use super::{let_text, smooth_upwind};
 use super::liquid::junction_stream_eqs;
 use crate::util::{component, invalid};
 
@@ -237,7 +237,7 @@ component!(
     build: |this, b| {
         b.text("medium")?;
         for e in this.decl.equations.clone() {
-            b.eq_text(&e)?;
+            b.eq_text(&smooth_upwind(&e))?;
         }
         Ok(())
     }

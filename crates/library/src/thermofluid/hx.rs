@@ -8,7 +8,7 @@ use t2t_domain::{
 use t2t_media::heat::{correlation_function, Correlation};
 use t2t_media::LiquidProp;
 
-use super::{let_const, let_text, liquid_medium, liquid_prop};
+use super::{let_const, let_text, liquid_medium, liquid_prop, smooth_upwind};
 use crate::util::{component, invalid};
 
 /// Which kind of fluid a stream is.
@@ -467,7 +467,7 @@ pub(crate) fn hx_build(b: &mut Builder<'_>, hot: Side, cold: Side) -> Result<(),
     eqs.push(format!("m_core = {m_core:e}"));
     eqs.push(format!("V_core = {v_core:e}"));
     for e in &eqs {
-        b.eq_text(e)?;
+        b.eq_text(&smooth_upwind(e))?;
     }
     Ok(())
 }

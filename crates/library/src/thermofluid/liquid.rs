@@ -7,7 +7,10 @@ use t2t_media::flow::liquid_orifice_function;
 use t2t_media::heat::{correlation_function, Correlation};
 use t2t_media::LiquidProp;
 
-use super::{let_const, let_text, liquid_medium, liquid_medium_param, liquid_port, liquid_prop};
+use super::{
+    eqs_smooth, let_const, let_text, liquid_medium, liquid_medium_param, liquid_port, liquid_prop,
+    smooth_upwind,
+};
 use crate::util::{component, invalid};
 
 fn t_start_param(default: f64) -> ParamDecl {
@@ -32,9 +35,9 @@ fn totalizers(b: &mut Builder<'_>, h_own: &str) -> Result<(), BuildError> {
             .doc("enthalpy delivered into the system since t = 0"),
     );
     b.eq_text("der(m_total) = -port.m_flow")?;
-    b.eq_text(&format!(
+    b.eq_text(&smooth_upwind(&format!(
         "der(H_total) = -(max(port.m_flow, 0)*inStream(port.h_outflow) + min(port.m_flow, 0)*{h_own})"
-    ))
+    )))
 }
 
 fn totalizer_docs(d: ComponentDecl) -> ComponentDecl {
@@ -177,7 +180,7 @@ component!(
         );
         b.var("p", VarAttrs::new("Pa").start(p0).nominal(p0.max(1e5)).doc("pressure"));
         b.var("T", VarAttrs::new("K").start(t0).nominal(t0).doc("temperature"));
-        b.eqs(VOL_EQS)
+        eqs_smooth(b, VOL_EQS)
     }
 );
 
@@ -232,7 +235,7 @@ component!(
             VarAttrs::new("J").fixed_start(m0 * h0).nominal(m0 * cp0 * 10.0).doc("stored energy m*h(T)"),
         );
         b.var("T", VarAttrs::new("K").start(t0).nominal(t0).doc("temperature"));
-        b.eqs(TANK_EQS)
+        eqs_smooth(b, TANK_EQS)
     }
 );
 
@@ -328,7 +331,7 @@ component!(
         b.eqs(&["a.m_flow = m_flow", "a.m_flow + b.m_flow = 0", PIPE_DP])?;
         if wall {
             let_text(b, "Pr", "mu_of(T)*cp_of(T)/k_of(T)")?;
-            b.eqs(&[
+            eqs_smooth(b, &[
                 "U = M_f*h_of(T)",
                 "der(U) = max(a.m_flow, 0)*inStream(a.h_outflow) + min(a.m_flow, 0)*h_of(T) \
                  + max(b.m_flow, 0)*inStream(b.h_outflow) + min(b.m_flow, 0)*h_of(T) - Q_w",
@@ -477,7 +480,7 @@ component!(
     build: |this, b| {
         liquid_medium(b, "medium", "")?;
         for e in this.decl.equations.clone() {
-            b.eq_text(&e)?;
+            b.eq_text(&smooth_upwind(&e))?;
         }
         Ok(())
     }
@@ -632,7 +635,7 @@ component!(
         let_const(b, "M", mf);
         b.var("U", VarAttrs::new("J").fixed_start(mf * h0).nominal((mf * cp0 * 10.0).max(1.0)).doc("fluid energy"));
         b.var("T", VarAttrs::new("K").start(t0).nominal(t0).doc("fluid temperature"));
-        b.eqs(NODE_EQS)
+        eqs_smooth(b, NODE_EQS)
     }
 );
 
@@ -704,7 +707,7 @@ component!(
         b.var("U", VarAttrs::new("J").fixed_start(mf * h0).nominal((mf * cp0 * 10.0).max(1.0)).doc("oil energy"));
         b.var("T", VarAttrs::new("K").start(to).nominal(to).doc("oil temperature"));
         b.var("Q", VarAttrs::new("W").start(0.0).nominal(1e3).doc("heat into the oil"));
-        b.eqs(BEARING_EQS)
+        eqs_smooth(b, BEARING_EQS)
     }
 );
 

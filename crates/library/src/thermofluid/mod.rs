@@ -17,6 +17,12 @@
 //!   `dU/dt = Q_in + W_pump - Q_out` exactly.
 //! - Stream mixing of storage nodes uses `max(m_flow, 0)*inStream(h) + min(m_flow, 0)*h_own`
 //!   (Modelica's `m_flow*actualStream(h)`), continuous through flow reversal without events.
+//!   `max`/`min` of a flow are evaluated as the smooth pair `0.5*(m ± sqrt(m^2 + eps^2))`,
+//!   eps = 1e-7 kg/s, which still sums to `m` (exactly conservative between two storage
+//!   components) but has no kink at zero flow. Where a storage node meets a pass-through
+//!   component at exactly zero flow, the pair exchanges eps/2*(h_in - h) (a tiny diffusion the
+//!   pass-through does not see): a bounded energy error of 5e-8 kg/s times the enthalpy
+//!   difference.
 
 pub(crate) mod gas;
 pub(crate) mod hx;
@@ -101,4 +107,76 @@ pub(crate) fn let_text(b: &mut Builder<'_>, name: &str, text: &str) -> Result<()
     let e = b.expr(text)?;
     b.let_expr(name, e);
     Ok(())
+}
+
+/// Half-width of the smooth upwind split, kg/s (see [`smooth_upwind`]).
+pub(crate) const M_EPS: f64 = 1e-7;
+
+/// [`M_EPS`] squared, as equation text.
+const M_EPS2: &str = "1e-14";
+
+/// Rewrites `max(m, 0)` and `min(m, 0)` of a mass flow `m` (a name ending in `m_flow`, or the
+/// HX stream flows `m_h`, `m_c`) as the smooth pair `0.5*(m ± sqrt(m^2 + eps^2))`, eps =
+/// [`M_EPS`]. The pair still sums to `m` and `up(-m) = -down(m)`, so upwind fluxes of two
+/// connected components cancel exactly and energy stays conserved, while the residual has no
+/// kink at zero flow (a kink there can stall Newton's line search when flows start at 0).
+pub(crate) fn smooth_upwind(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + 64);
+    let mut rest = text;
+    loop {
+        let i_max = rest.find("max(");
+        let i_min = rest.find("min(");
+        let (i, up) = match (i_max, i_min) {
+            (None, None) => break,
+            (Some(a), None) => (a, true),
+            (None, Some(b)) => (b, false),
+            (Some(a), Some(b)) => {
+                if a < b {
+                    (a, true)
+                } else {
+                    (b, false)
+                }
+            }
+        };
+        let after = &rest[i + 4..];
+        let flow = after.find(", 0)").map(|j| &after[..j]).filter(|tok| {
+            !tok.contains(['(', ')', ',', ' '])
+                && (tok.ends_with("m_flow") || *tok == "m_h" || *tok == "m_c")
+        });
+        out.push_str(&rest[..i]);
+        match flow {
+            Some(tok) => {
+                let sign = if up { '+' } else { '-' };
+                out.push_str(&format!("(0.5*({tok} {sign} sqrt({tok}^2 + {M_EPS2})))"));
+                rest = &after[tok.len() + 4..];
+            }
+            None => {
+                out.push_str(&rest[i..i + 4]);
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Adds equations after [`smooth_upwind`].
+pub(crate) fn eqs_smooth(b: &mut Builder<'_>, texts: &[&str]) -> Result<(), BuildError> {
+    for t in texts {
+        b.eq_text(&smooth_upwind(t))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::smooth_upwind;
+
+    #[test]
+    fn smooth_upwind_rewrites_only_flows() {
+        assert_eq!(
+            smooth_upwind("der(U) = max(a.m_flow, 0)*h + min(m_h, 0)*g + min(max(pos.u, 0), 1)"),
+            "der(U) = (0.5*(a.m_flow + sqrt(a.m_flow^2 + 1e-14)))*h + (0.5*(m_h - sqrt(m_h^2 + 1e-14)))*g + min(max(pos.u, 0), 1)"
+        );
+    }
 }
