@@ -146,8 +146,14 @@ pub(crate) fn smooth_upwind(text: &str) -> String {
         out.push_str(&rest[..i]);
         match flow {
             Some(tok) => {
-                let sign = if up { '+' } else { '-' };
-                out.push_str(&format!("(0.5*({tok} {sign} sqrt({tok}^2 + {M_EPS2})))"));
+                // Both branches are the same function; each is the cancellation-free form on
+                // its side (the small value is computed as eps^2/(2*(|m| + sqrt(m^2 + eps^2)))).
+                let s = format!("sqrt({tok}^2 + {M_EPS2})");
+                out.push_str(&if up {
+                    format!("noEvent(if {tok} >= 0 then 0.5*({tok} + {s}) else 0.5*{M_EPS2}/({s} - {tok}))")
+                } else {
+                    format!("noEvent(if {tok} <= 0 then 0.5*({tok} - {s}) else -0.5*{M_EPS2}/({s} + {tok}))")
+                });
                 rest = &after[tok.len() + 4..];
             }
             None => {
@@ -174,9 +180,13 @@ mod tests {
 
     #[test]
     fn smooth_upwind_rewrites_only_flows() {
+        let t = smooth_upwind("der(U) = max(a.m_flow, 0)*h + min(m_h, 0)*g + min(max(pos.u, 0), 1)");
         assert_eq!(
-            smooth_upwind("der(U) = max(a.m_flow, 0)*h + min(m_h, 0)*g + min(max(pos.u, 0), 1)"),
-            "der(U) = (0.5*(a.m_flow + sqrt(a.m_flow^2 + 1e-14)))*h + (0.5*(m_h - sqrt(m_h^2 + 1e-14)))*g + min(max(pos.u, 0), 1)"
+            t,
+            "der(U) = noEvent(if a.m_flow >= 0 then 0.5*(a.m_flow + sqrt(a.m_flow^2 + 1e-14)) \
+             else 0.5*1e-14/(sqrt(a.m_flow^2 + 1e-14) - a.m_flow))*h + noEvent(if m_h <= 0 then \
+             0.5*(m_h - sqrt(m_h^2 + 1e-14)) else -0.5*1e-14/(sqrt(m_h^2 + 1e-14) + m_h))*g \
+             + min(max(pos.u, 0), 1)"
         );
     }
 }
