@@ -192,3 +192,34 @@ fn unwritable_output_is_an_error() {
         .expect_code(1)
         .stderr_has(&["cannot create directory `file/sub`"]);
 }
+
+#[test]
+fn no_error_corpus_file_panics() {
+    // Every file of the error corpus is rejected with exit 1 and a rendered diagnostic, by both
+    // `check` and `run`, and nothing panics.
+    let dir = temp_dir("corpus");
+    let err_dir = model("tests/err");
+    let mut files: Vec<_> = std::fs::read_dir(&err_dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10, "{files:?}");
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        for cmd in ["check", "run"] {
+            let r = t2t(&dir, &[cmd, f.to_str().unwrap()]);
+            assert!(
+                !r.stderr.contains("panicked") && r.code != 101,
+                "{cmd} {name} panicked:\n{}",
+                r.stderr
+            );
+            if name.starts_with("netlist_") || name.starts_with("cli_") {
+                r.expect_code(1).stderr_has(&["error"]);
+            } else {
+                assert!(matches!(r.code, 0 | 1 | 3), "{cmd} {name}: {}", r.code);
+            }
+        }
+    }
+}

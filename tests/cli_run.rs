@@ -307,3 +307,28 @@ fn ctrl_c_keeps_results_and_exits_130() {
     let end = last(&rows);
     assert!(end[0] < 1e9);
 }
+
+#[test]
+fn free_parameters_are_trimmed() {
+    // Trim the hot valve area so the steady mixing plenum sits at 400 K (equal hot and cold flows).
+    let dir = temp_dir("free");
+    let m = model("tests/ok/trim_mixing_valve.ron");
+    let m = m.to_str().unwrap();
+    t2t(
+        &dir,
+        &["run", m, "--free", "hot.A", "--vars", "hot.A,*.a.m_flow"],
+    )
+    .expect_code(0);
+    let (header, rows) = read_csv(&dir.join("out/trim_mixing_valve/results.csv"));
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (a, hot, cold) = (col("hot.A"), col("hot.a.m_flow"), col("cold.a.m_flow"));
+    let r0 = &rows[0];
+    assert!(r0[a] > 0.0 && r0[a] != 2e-5, "trimmed area {}", r0[a]);
+    assert!((r0[hot] - r0[cold]).abs() < 1e-6 * r0[cold].abs(), "{r0:?}");
+    // Without the free parameter the initial conditions are over-specified: solver failure.
+    t2t(&dir, &["run", m])
+        .expect_code(3)
+        .stderr_has(&["over-specified"]);
+    // Malformed path: usage error.
+    t2t(&dir, &["run", m, "--free", "hot A"]).expect_code(2);
+}

@@ -59,6 +59,12 @@ pub struct ModelArgs {
     /// `--set R=2000`. Repeatable.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = parse_set)]
     pub set: Vec<(String, f64)>,
+    /// Trim a component parameter (e.g. `--free hot.A`): it becomes an unknown constant that the
+    /// initial system determines so the model's initial equations / steady state hold.
+    /// Repeatable or comma-separated.
+    #[arg(long = "free", value_name = "PATH", value_delimiter = ',', num_args = 1,
+          value_parser = parse_path)]
+    pub free: Vec<String>,
 }
 
 /// `t2t run`.
@@ -213,11 +219,9 @@ pub fn parse_key_value(s: &str) -> Result<(String, f64), String> {
     Ok((k.to_string(), v))
 }
 
-/// Parses a `--set PATH=VALUE` override: PATH is a dotted netlist path of identifiers (indices
-/// like `node[2]` allowed), VALUE a finite number.
-pub fn parse_set(s: &str) -> Result<(String, f64), String> {
-    let (path, v) = parse_key_value(s).map_err(|e| e.replace("KEY=VALUE", "PATH=VALUE"))?;
-    let ok = path.split('.').all(|seg| {
+/// Whether `path` is a dotted netlist path of identifiers (indices like `node[2]` allowed).
+pub fn is_param_path(path: &str) -> bool {
+    path.split('.').all(|seg| {
         let name = seg.split('[').next().unwrap_or("");
         let mut chars = name.chars();
         matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
@@ -226,8 +230,26 @@ pub fn parse_set(s: &str) -> Result<(String, f64), String> {
                 ix.strip_prefix('[')
                     .is_some_and(|n| n.parse::<usize>().is_ok())
             })
-    });
-    if !ok {
+    })
+}
+
+/// Parses a `--free PATH` parameter path.
+pub fn parse_path(s: &str) -> Result<String, String> {
+    let p = s.trim();
+    if is_param_path(p) {
+        Ok(p.to_string())
+    } else {
+        Err(format!(
+            "`{p}` is not a parameter path (expected e.g. `valve.A`)"
+        ))
+    }
+}
+
+/// Parses a `--set PATH=VALUE` override: PATH is a dotted netlist path of identifiers (indices
+/// like `node[2]` allowed), VALUE a finite number.
+pub fn parse_set(s: &str) -> Result<(String, f64), String> {
+    let (path, v) = parse_key_value(s).map_err(|e| e.replace("KEY=VALUE", "PATH=VALUE"))?;
+    if !is_param_path(&path) {
         return Err(format!(
             "`{path}` is not a parameter path (expected e.g. `R1.R` or `R`)"
         ));
@@ -288,6 +310,8 @@ mod tests {
             "tau=1",
             "--format",
             "mat",
+            "--free",
+            "hot.A,cold.A",
             "--plot",
             "C1.v, R1.i",
             "--plot",
@@ -309,6 +333,7 @@ mod tests {
             vec![("R1.R".to_string(), 2000.0), ("tau".to_string(), 1.0)]
         );
         assert_eq!(r.format, Format::Mat);
+        assert_eq!(r.model.free, vec!["hot.A", "cold.A"]);
         assert_eq!(r.plot, vec![vec!["C1.v", "R1.i"], vec!["*.T"]]);
     }
 
@@ -336,6 +361,7 @@ mod tests {
             &["run", "m.ron", "--atol", "nan"],
             &["run", "m.ron", "--format", "xlsx"],
             &["run", "m.ron", "--plot", ","],
+            &["run", "m.ron", "--free", "a b"],
             &["run", "m.ron", "--bogus"],
             &["info"],
             &["props", "Air"],

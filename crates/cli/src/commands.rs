@@ -50,8 +50,11 @@ fn warn(msg: &str) {
 
 fn load_and_compile(m: &ModelArgs) -> Result<engine::Compiled, CliError> {
     let model = engine::load(&m.model).map_err(|f| CliError::Model(f.diagnostics))?;
+    // `..Default::default()`: options the facade may add later keep their defaults.
+    #[allow(clippy::needless_update)]
     let opts = engine::CompileOptions {
         set: m.set.clone(),
+        free: m.free.clone(),
         ..Default::default()
     };
     engine::compile(&model, &opts).map_err(|f| CliError::Model(f.diagnostics))
