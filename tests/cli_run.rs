@@ -61,6 +61,10 @@ fn flags_override_the_experiment() {
         ],
     )
     .expect_code(0);
+    // Asking for absurdly many rows is refused before simulating.
+    t2t(&dir, &["run", &decay(), "--output-interval", "1e-12"])
+        .expect_code(2)
+        .stderr_has(&["result rows"]);
     let (_, rows) = read_csv(&dir.join("custom/results.csv"));
     assert_eq!(rows.len(), 11);
     let end = last(&rows);
@@ -277,7 +281,7 @@ fn ctrl_c_keeps_results_and_exits_130() {
             "run",
             &decay(),
             "--stop-time",
-            "1e9",
+            "5e3",
             "--max-step",
             "1e-6",
             "--output-interval",
@@ -305,7 +309,7 @@ fn ctrl_c_keeps_results_and_exits_130() {
         rows.len()
     );
     let end = last(&rows);
-    assert!(end[0] < 1e9);
+    assert!(end[0] < 5e3);
 }
 
 #[test]

@@ -18,6 +18,10 @@ use crate::engine::results::{format_f64, glob_match};
 use crate::error::CliError;
 use crate::plot;
 
+/// Most result rows a run may ask for (stop time / output interval): a guard against a typo like
+/// `--output-interval 1e-12` filling the memory.
+pub const MAX_ROWS: f64 = 1e7;
+
 /// Set by the Ctrl-C handler; the progress callback of `t2t run` reads it and stops the solver.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
@@ -169,6 +173,21 @@ pub fn run(a: &RunArgs, interrupt: &AtomicBool) -> Result<(), CliError> {
     let rtol = a.rtol.or(exp.rtol).unwrap_or(d.rtol);
     let atol = a.atol.or(exp.atol).unwrap_or(d.atol);
     let output_interval = a.output_interval.or(exp.output_interval);
+    if let Some(dt) = output_interval {
+        let rows = stop_time / dt;
+        if rows > MAX_ROWS {
+            let msg = format!(
+                "an output interval of {} s up to {} s gives {rows:.3e} result rows; at most {MAX_ROWS:e} are allowed (raise --output-interval)",
+                format_f64(dt),
+                format_f64(stop_time)
+            );
+            return Err(if a.output_interval.is_some() || a.stop_time.is_some() {
+                CliError::Usage(msg)
+            } else {
+                CliError::Other(msg)
+            });
+        }
+    }
 
     // Record what is written plus what is plotted.
     let mut record = a.vars.clone();
