@@ -76,6 +76,11 @@ pub fn check(a: &CheckArgs) -> Result<(), CliError> {
     let _ = writeln!(out, "  states            {}", s.states);
     let _ = writeln!(out, "  algebraic blocks  {}", s.algebraic_blocks);
     let _ = writeln!(out, "  events            {}", s.events);
+    let _ = writeln!(
+        out,
+        "  eliminated        {} of {} flat equations (aliases and constants)",
+        s.eliminated, s.flat_equations
+    );
     if a.structure {
         out.push('\n');
         out.push_str(&c.structure_report());
@@ -151,6 +156,19 @@ impl Progress {
         if let Some(bar) = self.bar.take() {
             bar.finish_and_clear();
         }
+    }
+}
+
+/// A wall time for people: `850 us`, `12.3 ms`, `4.56 s`.
+fn duration(s: f64) -> String {
+    if !s.is_finite() || s < 0.0 {
+        "-".into()
+    } else if s < 1e-3 {
+        format!("{:.0} us", s * 1e6)
+    } else if s < 1.0 {
+        format!("{:.1} ms", s * 1e3)
+    } else {
+        format!("{s:.2} s")
     }
 }
 
@@ -277,7 +295,12 @@ pub fn run(a: &RunArgs, interrupt: &AtomicBool) -> Result<(), CliError> {
         st.jac_evals,
         st.events
     );
-    let _ = writeln!(out, "  wall time  {:.3} s", st.wall_s);
+    let _ = writeln!(
+        out,
+        "  wall time  {} compile, {} simulate",
+        duration(c.compile_s),
+        duration(st.wall_s)
+    );
     let _ = writeln!(
         out,
         "  results    {} ({} rows x {} variable{})",
@@ -550,6 +573,14 @@ mod tests {
     #[test]
     fn props_and_atmos_print_key_values() {
         assert!(key_values(&[("T", 300.0), ("p", 1e5)]).starts_with("T=300\np=100000\n"));
+    }
+
+    #[test]
+    fn durations() {
+        assert_eq!(duration(0.000_85), "850 us");
+        assert_eq!(duration(0.0123), "12.3 ms");
+        assert_eq!(duration(4.561), "4.56 s");
+        assert_eq!(duration(f64::NAN), "-");
     }
 
     #[test]
