@@ -129,6 +129,11 @@ fn plots_are_png_and_svg_with_labels() {
     let (header, _) = read_csv(&out.join("results.csv"));
     assert_eq!(header, ["time", "d.x"]);
 
+    // A pattern of a group that matches nothing is a warning when others match.
+    t2t(&dir, &["run", &decay(), "--plot", "d.x,nothing"])
+        .expect_code(0)
+        .stderr_has(&["warning: --plot nothing"]);
+
     // Several groups: one file pair per group.
     t2t(&dir, &["run", &decay(), "--plot", "d.x", "--plot", "*.y"]).expect_code(0);
     for f in [

@@ -270,6 +270,13 @@ pub fn run(a: &RunArgs, interrupt: &AtomicBool) -> Result<(), CliError> {
     let title = model_stem(model_path);
     for (i, group) in a.plot.iter().enumerate() {
         let stem = plot::file_stem(group, i, a.plot.len());
+        if group.len() > 1 {
+            for p in group {
+                if !all.names.iter().any(|n| glob_match(p, n)) {
+                    warn(&format!("--plot {p}: matches no recorded variable"));
+                }
+            }
+        }
         match plot::plot_group(&all, group, &dir, &stem, &title) {
             Ok(files) => written.extend(files),
             Err(e) => plot_errors.push(e),

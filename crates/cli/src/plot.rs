@@ -22,6 +22,25 @@ const PANEL_HEIGHT: u32 = 330;
 /// Longest series drawn point by point; longer ones are thinned evenly (keeping the last point).
 const MAX_POINTS: usize = 4000;
 
+/// Line colors (the "tab10" palette: distinct and readable on white).
+const COLORS: [(u8, u8, u8); 10] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+];
+
+fn color(i: usize) -> RGBColor {
+    let (r, g, b) = COLORS[i % COLORS.len()];
+    RGBColor(r, g, b)
+}
+
 fn ensure_font() -> Result<(), String> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
     DONE.get_or_init(|| {
@@ -258,7 +277,7 @@ fn draw_panel<DB: DrawingBackend>(
         .light_line_style(RGBColor(240, 240, 240))
         .draw()?;
     for (i, (name, col)) in sel.names.iter().zip(&sel.columns).enumerate() {
-        let color = Palette99::pick(color_offset + i).to_rgba();
+        let color = color(color_offset + i);
         let segs = segments(&sel.time, col);
         for (k, seg) in segs.into_iter().enumerate() {
             let s = chart.draw_series(LineSeries::new(seg, color.stroke_width(2)))?;
