@@ -51,6 +51,10 @@ pub use rotational::{
 pub use signals::{
     Add, Constant, Feedback, FirstOrder, Gain, Integrator, Limiter, Ramp, Step, TimeTable, PI,
 };
+pub use thermal::{
+    FixedHeatFlow, FixedTemperature, HeatFlowSensor, PrescribedHeatFlow, PrescribedTemperature,
+    TemperatureSensor, ThermalConductor, ThermalMass,
+};
 pub use thermofluid::gas::{
     GasCheckValve, GasDuct, GasJunction, GasMassFlowSensor, GasMassFlowSource, GasPressureSensor,
     GasTemperatureSensor, GasValve, RamAirInlet,
@@ -62,10 +66,6 @@ pub use thermofluid::liquid::{
     BearingNode, ColdPlate, LiquidBoundaryMassFlowT, LiquidBoundaryPT, LiquidBypassValve,
     LiquidJunction, LiquidMassFlowSensor, LiquidPipe, LiquidPressureSensor, LiquidPressureSource,
     LiquidPump, LiquidPumpShaft, LiquidTank, LiquidTemperatureSensor, LiquidValve, LiquidVolume,
-};
-pub use thermal::{
-    FixedHeatFlow, FixedTemperature, HeatFlowSensor, PrescribedHeatFlow, PrescribedTemperature,
-    TemperatureSensor, ThermalConductor, ThermalMass,
 };
 
 /// Every standard component type, in documentation order (by category).

@@ -12,7 +12,12 @@ fn four_bearing_nodes_reproduce_the_design_rise() {
     let l = oil.as_liquid().unwrap();
     let (t_in, m) = (340.0, 0.1);
     let mut h_mix = 0.0;
-    for (name, t_node, t_out) in [("fan", 400.0, 345.0), ("comp", 600.0, 350.0), ("lpt", 800.0, 360.0), ("hpt", 1000.0, 370.0)] {
+    for (name, t_node, t_out) in [
+        ("fan", 400.0, 345.0),
+        ("comp", 600.0, 350.0),
+        ("lpt", 800.0, 360.0),
+        ("hpt", 1000.0, 370.0),
+    ] {
         let t = last(&r, &format!("{name}.T"));
         let q = last(&r, &format!("{name}.Q"));
         let flow = last(&r, &format!("{name}.a.m_flow"));
@@ -23,7 +28,10 @@ fn four_bearing_nodes_reproduce_the_design_rise() {
             t - t_in,
             last(&r, &format!("{name}.R_T"))
         );
-        assert!(((t - t_in) - (t_out - t_in)).abs() < 1e-6 * (t_out - t_in), "{name}: rise {t}");
+        assert!(
+            ((t - t_in) - (t_out - t_in)).abs() < 1e-6 * (t_out - t_in),
+            "{name}: rise {t}"
+        );
         assert!((last(&r, &format!("{name}.R_T")) - rt).abs() < 1e-12 * rt);
         assert!((q - (t_node - t) / rt).abs() < 1e-6 * q);
         assert!((flow - m).abs() < 1e-9, "{name}: design flow {flow}");

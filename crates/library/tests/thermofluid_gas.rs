@@ -14,7 +14,9 @@ fn filling_an_evacuated_tank_ends_at_gamma_t0() {
     let (t_end, p_end) = (last(&r, "tank.T"), last(&r, "tank.p"));
     let exact = GAMMA * 300.0;
     let rel = (t_end - exact) / exact;
-    eprintln!("fill: T_end = {t_end:.6} K (gamma*T0 = {exact}), rel {rel:.3e}; p_end = {p_end:.1} Pa");
+    eprintln!(
+        "fill: T_end = {t_end:.6} K (gamma*T0 = {exact}), rel {rel:.3e}; p_end = {p_end:.1} Pa"
+    );
     assert!((p_end - 5e5).abs() < 5e5 * 1e-3, "tank not filled: {p_end}");
     assert!(rel.abs() < 1e-4);
 }
@@ -23,7 +25,8 @@ fn filling_an_evacuated_tank_ends_at_gamma_t0() {
 fn choked_blowdown_follows_the_closed_form() {
     let r = run("models/tests/tf_gas_blowdown.ron");
     // k from the orifice and tank parameters of the model.
-    let (cd, area, v, t0, p0, p_amb): (f64, f64, f64, f64, f64, f64) = (0.8, 2e-5, 0.05, 300.0, 5e5, 1e5);
+    let (cd, area, v, t0, p0, p_amb): (f64, f64, f64, f64, f64, f64) =
+        (0.8, 2e-5, 0.05, 300.0, 5e5, 1e5);
     let c = cd
         * area
         * (GAMMA / R).sqrt()

@@ -26,7 +26,12 @@ fn effectiveness(n: usize) -> (f64, [f64; 4]) {
     let e = (th_in - th_out) / (th_in - tc_in);
     (
         e,
-        [hot_loss, cold_gain, last(&r, "hx.Q_hot"), last(&r, "hx.Q_cold")],
+        [
+            hot_loss,
+            cold_gain,
+            last(&r, "hx.Q_hot"),
+            last(&r, "hx.Q_cold"),
+        ],
     )
 }
 
@@ -43,7 +48,10 @@ fn effectiveness_tends_to_e_ntu_and_balances_close() {
     );
     assert!(err3 / err24 >= 4.0, "error must fall 4x from N=3 to N=24");
     for q in [q3, q24] {
-        let worst = q.iter().map(|x| ((x - q[0]) / q[0]).abs()).fold(0.0, f64::max);
+        let worst = q
+            .iter()
+            .map(|x| ((x - q[0]) / q[0]).abs())
+            .fold(0.0, f64::max);
         eprintln!("steady state: hot loss {:.9} W, cold gain {:.9} W, wall in {:.9} W, wall out {:.9} W, worst rel {worst:.2e}", q[0], q[1], q[2], q[3]);
         assert!(worst < 1e-9, "balances differ: {q:?}");
     }
@@ -67,9 +75,15 @@ fn wall_time_constant_after_hot_inlet_step() {
         .collect();
     // Time at which the wall has covered 1 - 1/e of its 50 K rise.
     let target = 300.0 + 50.0 * (1.0 - (-1.0f64).exp());
-    let k = mean_wall.iter().position(|&v| v >= target).expect("never reached 63.2 %");
+    let k = mean_wall
+        .iter()
+        .position(|&v| v >= target)
+        .expect("never reached 63.2 %");
     let f = (target - mean_wall[k - 1]) / (mean_wall[k] - mean_wall[k - 1]);
     let t63 = t[k - 1] + f * (t[k] - t[k - 1]) - 10.0;
-    eprintln!("wall: tau measured {t63:.2} s, m_w c_w/(hA_h + hA_c) = {tau:.2} s, rel {:.3e}", (t63 - tau) / tau);
+    eprintln!(
+        "wall: tau measured {t63:.2} s, m_w c_w/(hA_h + hA_c) = {tau:.2} s, rel {:.3e}",
+        (t63 - tau) / tau
+    );
     assert!(((t63 - tau) / tau).abs() < 0.05);
 }

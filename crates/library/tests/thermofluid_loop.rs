@@ -13,7 +13,10 @@ fn pao_loop_conserves_mass_and_energy_and_splits_20_100() {
     };
     let t = col("time");
     let m = col("acc.m");
-    let m_rel = m.iter().map(|x| ((x - m[0]) / m[0]).abs()).fold(0.0, f64::max);
+    let m_rel = m
+        .iter()
+        .map(|x| ((x - m[0]) / m[0]).abs())
+        .fold(0.0, f64::max);
     // Stored energy of the loop.
     let stored = |k: usize| {
         col("acc.U")[k]

@@ -25,7 +25,10 @@ fn fuel_tank_matches_analytic_well_mixed_solution() {
     }
     let t_end = *tt.last().unwrap();
     eprintln!("tank: worst rel T error {worst_t:.3e}, worst rel m error {worst_m:.3e}, T_end = {t_end:.4} K");
-    assert!(t_end > t0 + 5.0, "the hot return must heat the tank: {t_end}");
+    assert!(
+        t_end > t0 + 5.0,
+        "the hot return must heat the tank: {t_end}"
+    );
     assert!(worst_t < 1e-6, "T error {worst_t}");
     // The mass falls by the integral of the burned flow exactly (to round-off).
     assert!(worst_m < 1e-12, "m error {worst_m}");

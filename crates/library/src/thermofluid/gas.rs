@@ -6,8 +6,8 @@ use t2t_domain::{BuildError, Builder, ComponentDecl, Domain, ParamDecl, PortDecl
 use t2t_media::atmos::{atmosphere_function, flight_function, AtmosQuantity, FlightQuantity};
 use t2t_media::flow::{orifice_function, OrificeGas};
 
-use super::{let_text, smooth_upwind};
 use super::liquid::junction_stream_eqs;
+use super::{let_text, smooth_upwind};
 use crate::util::{component, invalid};
 
 fn gas_port(name: &str, doc: &str) -> PortDecl {
@@ -23,7 +23,13 @@ fn medium_param() -> ParamDecl {
 }
 
 fn cp_param() -> ParamDecl {
-    ParamDecl::real("cp", "J/(kg.K)", 1004.5, "specific heat at constant pressure").positive()
+    ParamDecl::real(
+        "cp",
+        "J/(kg.K)",
+        1004.5,
+        "specific heat at constant pressure",
+    )
+    .positive()
 }
 
 fn r_param() -> ParamDecl {
@@ -31,8 +37,13 @@ fn r_param() -> ParamDecl {
 }
 
 fn gamma_param() -> ParamDecl {
-    ParamDecl::real("gamma", "1", 1.4, "ratio of specific heats of the flow law (1 < gamma <= 5/3)")
-        .range(Some(1.0), Some(5.0 / 3.0))
+    ParamDecl::real(
+        "gamma",
+        "1",
+        1.4,
+        "ratio of specific heats of the flow law (1 < gamma <= 5/3)",
+    )
+    .range(Some(1.0), Some(5.0 / 3.0))
 }
 
 /// Registers `orifice(p1, p2, T1, T2, area, cd)` from the media crate.
@@ -72,12 +83,16 @@ const PASS: &[&str] = &[
 fn pass_through(b: &mut Builder<'_>) -> Result<(), BuildError> {
     b.var(
         "m_flow",
-        VarAttrs::new("kg/s").start(0.0).nominal(1.0).doc("mass flow from a to b"),
+        VarAttrs::new("kg/s")
+            .start(0.0)
+            .nominal(1.0)
+            .doc("mass flow from a to b"),
     );
     b.eqs(PASS)
 }
 
-const VALVE_FLOW: &str = "m_flow = orifice(a.p, b.p, inStream(a.h_outflow)/cp, inStream(b.h_outflow)/cp, \
+const VALVE_FLOW: &str =
+    "m_flow = orifice(a.p, b.p, inStream(a.h_outflow)/cp, inStream(b.h_outflow)/cp, \
      A*(leak + (1 - leak)*min(max(pos.u, 0), 1)), Cd)";
 
 component!(
@@ -120,7 +135,8 @@ const CHECK_LETS: &[(&str, &str)] = &[
     ("x", "min(max((a.p - b.p)/dp_crack, 0), 1)"),
     ("opening", "leak + (1 - leak)*x^2*(3 - 2*x)"),
 ];
-const CHECK_FLOW: &str = "m_flow = orifice(a.p, b.p, inStream(a.h_outflow)/cp, inStream(b.h_outflow)/cp, A*opening, Cd)";
+const CHECK_FLOW: &str =
+    "m_flow = orifice(a.p, b.p, inStream(a.h_outflow)/cp, inStream(b.h_outflow)/cp, A*opening, Cd)";
 
 component!(
     /// A gas check valve (opens for a > b, leaks in reverse).
@@ -163,7 +179,10 @@ component!(
 );
 
 const DUCT_LETS: &[(&str, &str)] = &[
-    ("T_m", "max((inStream(a.h_outflow) + inStream(b.h_outflow))/(2*cp), 1)"),
+    (
+        "T_m",
+        "max((inStream(a.h_outflow) + inStream(b.h_outflow))/(2*cp), 1)",
+    ),
     ("rho_m", "max(a.p + b.p, 2)/(2*R*T_m)"),
 ];
 const DUCT_FLOW: &str = "m_flow = A*sqrt(2*rho_m/zeta)*regRoot(a.p - b.p, dp_small)";

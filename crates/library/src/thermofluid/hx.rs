@@ -105,28 +105,56 @@ fn side_params(mut d: ComponentDecl, side: Side, s: &str, t0: f64) -> ComponentD
         )
         .range(Some(0.0), None),
     )
-    .param(ParamDecl::real(&format!("T_start_{s}"), "K", t0, &format!("{s} initial temperature")).positive())
+    .param(
+        ParamDecl::real(
+            &format!("T_start_{s}"),
+            "K",
+            t0,
+            &format!("{s} initial temperature"),
+        )
+        .positive(),
+    )
 }
 
 const NODE_DOCS: &[(&str, &str, &str)] = &[
     ("T_h", "K", "hot fluid temperature of node i"),
     ("U_h", "J", "hot fluid energy of node i (state)"),
-    ("Q_h", "W", "heat from the hot fluid into the wall at node i"),
+    (
+        "Q_h",
+        "W",
+        "heat from the hot fluid into the wall at node i",
+    ),
     ("T_w", "K", "wall temperature of node i (state)"),
-    ("Q_c", "W", "heat from the wall into the cold fluid at node i"),
+    (
+        "Q_c",
+        "W",
+        "heat from the wall into the cold fluid at node i",
+    ),
     ("T_c", "K", "cold fluid temperature of node i"),
     ("U_c", "J", "cold fluid energy of node i (state)"),
 ];
 
 const TOTAL_DOCS: &[(&str, &str, &str)] = &[
     ("Q_hot", "W", "total heat from the hot stream into the wall"),
-    ("Q_cold", "W", "total heat from the wall into the cold stream"),
+    (
+        "Q_cold",
+        "W",
+        "total heat from the wall into the cold stream",
+    ),
     ("U_hot", "J", "energy stored in the hot fluid"),
     ("U_cold", "J", "energy stored in the cold fluid"),
     ("U_wall", "J", "energy stored in the wall (sum of C_w*T_w)"),
     ("E_hot", "J", "heat from the hot stream since t = 0 (state)"),
-    ("E_cold", "J", "heat into the cold stream since t = 0 (state)"),
-    ("m_core", "kg", "core (wall) mass rho_wall*metal_fraction*L*W*H"),
+    (
+        "E_cold",
+        "J",
+        "heat into the cold stream since t = 0 (state)",
+    ),
+    (
+        "m_core",
+        "kg",
+        "core (wall) mass rho_wall*metal_fraction*L*W*H",
+    ),
     ("V_core", "m3", "core volume L*W*H"),
 ];
 
@@ -155,24 +183,57 @@ pub(crate) fn hx_decl(name: &str, hot: Side, cold: Side) -> ComponentDecl {
          h = cp*T (cp param) and pass the fuel-air ratio through. Variable names continue \
          T_h_4, ... for N > 3.",
     )
-    .port(port("hot_a", hot, "hot", "hot inlet (m_flow > 0 into hot_a)"))
+    .port(port(
+        "hot_a",
+        hot,
+        "hot",
+        "hot inlet (m_flow > 0 into hot_a)",
+    ))
     .port(port("hot_b", hot, "hot", "hot outlet"))
-    .port(port("cold_a", cold, "cold", "cold inlet (m_flow > 0 into cold_a)"))
+    .port(port(
+        "cold_a",
+        cold,
+        "cold",
+        "cold inlet (m_flow > 0 into cold_a)",
+    ))
     .port(port("cold_b", cold, "cold", "cold outlet"))
     .param(ParamDecl::integer("N", 3, "number of nodes").range(Some(1.0), Some(200.0)))
     .param(ParamDecl::real("L", "m", 0.3, "core length along the flow").positive())
     .param(ParamDecl::real("W", "m", 0.2, "core width").positive())
     .param(ParamDecl::real("H", "m", 0.1, "core stack height").positive())
-    .param(ParamDecl::real("metal_fraction", "1", 0.3, "wall metal share of the core volume").range(Some(1e-6), Some(0.99)))
-    .param(ParamDecl::real("hot_share", "1", 0.5, "hot-stream share of the void volume").range(Some(1e-6), Some(1.0 - 1e-6)))
+    .param(
+        ParamDecl::real(
+            "metal_fraction",
+            "1",
+            0.3,
+            "wall metal share of the core volume",
+        )
+        .range(Some(1e-6), Some(0.99)),
+    )
+    .param(
+        ParamDecl::real("hot_share", "1", 0.5, "hot-stream share of the void volume")
+            .range(Some(1e-6), Some(1.0 - 1e-6)),
+    )
     .param(ParamDecl::real("rho_wall", "kg/m3", 2700.0, "wall density (aluminium)").positive())
-    .param(ParamDecl::real("c_wall", "J/(kg.K)", 900.0, "wall specific heat (aluminium)").positive())
+    .param(
+        ParamDecl::real(
+            "c_wall",
+            "J/(kg.K)",
+            900.0,
+            "wall specific heat (aluminium)",
+        )
+        .positive(),
+    )
     .param(ParamDecl::real("T_start_wall", "K", 300.0, "initial wall temperature").positive());
     d = side_params(d, hot, "hot", 350.0);
     d = side_params(d, cold, "cold", 300.0);
     for i in 1..=3 {
         for (n, u, doc) in NODE_DOCS {
-            d = d.var(&format!("{n}_{i}"), u, &doc.replace("node i", &format!("node {i}")));
+            d = d.var(
+                &format!("{n}_{i}"),
+                u,
+                &doc.replace("node i", &format!("node {i}")),
+            );
         }
     }
     for (n, u, doc) in TOTAL_DOCS {
@@ -265,7 +326,10 @@ fn stream_setup(
             let name = b.text(&param)?.to_string();
             let m = t2t_media::medium(&name).map_err(|e| invalid(&param, e.to_string()))?;
             let gas = m.as_gas().ok_or_else(|| {
-                invalid(&param, format!("`{name}` is a liquid; this stream needs a gas"))
+                invalid(
+                    &param,
+                    format!("`{name}` is a liquid; this stream needs a gas"),
+                )
             })?;
             let far = gas.has_far();
             for (f, p) in [("mu", "mu"), ("k", "k")] {
@@ -325,7 +389,10 @@ pub(crate) fn hx_build(b: &mut Builder<'_>, hot: Side, cold: Side) -> Result<(),
         ("A_ht_cold", a_ht[1]),
     ] {
         if !(val > 0.0 && val.is_finite()) {
-            return Err(invalid("L", format!("derived {name} = {val} is not positive")));
+            return Err(invalid(
+                "L",
+                format!("derived {name} = {val} is not positive"),
+            ));
         }
         let_const(b, name, val);
     }
@@ -334,7 +401,13 @@ pub(crate) fn hx_build(b: &mut Builder<'_>, hot: Side, cold: Side) -> Result<(),
     let t0w = b.value("T_start_wall")?;
     // Variables.
     for i in 1..=n {
-        b.var(&format!("T_h_{i}"), VarAttrs::new("K").start(t0h).nominal(t0h).doc("hot fluid temperature"));
+        b.var(
+            &format!("T_h_{i}"),
+            VarAttrs::new("K")
+                .start(t0h)
+                .nominal(t0h)
+                .doc("hot fluid temperature"),
+        );
         b.var(
             &format!("U_h_{i}"),
             VarAttrs::new("J")
@@ -342,10 +415,34 @@ pub(crate) fn hx_build(b: &mut Builder<'_>, hot: Side, cold: Side) -> Result<(),
                 .nominal((m_node[0] * cp0_h * 10.0).max(1e-3))
                 .doc("hot fluid energy"),
         );
-        b.var(&format!("Q_h_{i}"), VarAttrs::new("W").start(0.0).nominal(1e3).doc("heat from the hot fluid into the wall"));
-        b.var(&format!("T_w_{i}"), VarAttrs::new("K").fixed_start(t0w).nominal(t0w).doc("wall temperature"));
-        b.var(&format!("Q_c_{i}"), VarAttrs::new("W").start(0.0).nominal(1e3).doc("heat from the wall into the cold fluid"));
-        b.var(&format!("T_c_{i}"), VarAttrs::new("K").start(t0c).nominal(t0c).doc("cold fluid temperature"));
+        b.var(
+            &format!("Q_h_{i}"),
+            VarAttrs::new("W")
+                .start(0.0)
+                .nominal(1e3)
+                .doc("heat from the hot fluid into the wall"),
+        );
+        b.var(
+            &format!("T_w_{i}"),
+            VarAttrs::new("K")
+                .fixed_start(t0w)
+                .nominal(t0w)
+                .doc("wall temperature"),
+        );
+        b.var(
+            &format!("Q_c_{i}"),
+            VarAttrs::new("W")
+                .start(0.0)
+                .nominal(1e3)
+                .doc("heat from the wall into the cold fluid"),
+        );
+        b.var(
+            &format!("T_c_{i}"),
+            VarAttrs::new("K")
+                .start(t0c)
+                .nominal(t0c)
+                .doc("cold fluid temperature"),
+        );
         b.var(
             &format!("U_c_{i}"),
             VarAttrs::new("J")
@@ -399,12 +496,12 @@ pub(crate) fn hx_build(b: &mut Builder<'_>, hot: Side, cold: Side) -> Result<(),
         // Pressure drop at the mean node temperature.
         let tm = format!(
             "(({}))/{n}",
-            (1..=n).map(|i| format!("{tvar}_{i}")).collect::<Vec<_>>().join(" + ")
+            (1..=n)
+                .map(|i| format!("{tvar}_{i}"))
+                .collect::<Vec<_>>()
+                .join(" + ")
         );
-        let re_e = format!(
-            "max(abs({mvar})*Dh_{s}/(A_flow_{s}*{}), 1)",
-            p.mu(&tm)
-        );
+        let re_e = format!("max(abs({mvar})*Dh_{s}/(A_flow_{s}*{}), 1)", p.mu(&tm));
         eqs.push(format!(
             "{a}.p - {bb}.p = fric({re_e}, 0, 64)*{re_e}*{mu}*L*{mvar}/(2*{rho}*A_flow_{s}*Dh_{s}^2)",
             a = ports.0,
@@ -414,16 +511,28 @@ pub(crate) fn hx_build(b: &mut Builder<'_>, hot: Side, cold: Side) -> Result<(),
         ));
         eqs.push(format!("{}.m_flow + {}.m_flow = 0", ports.0, ports.1));
         if p.side == Side::Gas {
-            eqs.push(format!("{}.far_outflow = inStream({}.far_outflow)", ports.0, ports.1));
-            eqs.push(format!("{}.far_outflow = inStream({}.far_outflow)", ports.1, ports.0));
+            eqs.push(format!(
+                "{}.far_outflow = inStream({}.far_outflow)",
+                ports.0, ports.1
+            ));
+            eqs.push(format!(
+                "{}.far_outflow = inStream({}.far_outflow)",
+                ports.1, ports.0
+            ));
         }
     }
     // Hot advection: hot_a -> 1 -> ... -> N -> hot_b.
     let fh = |i: usize| -> String {
         if i == 0 {
-            format!("(max(m_h, 0)*inStream(hot_a.h_outflow) + min(m_h, 0)*{})", ph.h("T_h_1"))
+            format!(
+                "(max(m_h, 0)*inStream(hot_a.h_outflow) + min(m_h, 0)*{})",
+                ph.h("T_h_1")
+            )
         } else if i == n {
-            format!("(max(m_h, 0)*{} + min(m_h, 0)*inStream(hot_b.h_outflow))", ph.h(&format!("T_h_{n}")))
+            format!(
+                "(max(m_h, 0)*{} + min(m_h, 0)*inStream(hot_b.h_outflow))",
+                ph.h(&format!("T_h_{n}"))
+            )
         } else {
             format!(
                 "(max(m_h, 0)*{} + min(m_h, 0)*{})",
@@ -436,9 +545,15 @@ pub(crate) fn hx_build(b: &mut Builder<'_>, hot: Side, cold: Side) -> Result<(),
     // node i+1 (g(n) from cold_a), g(0) the flux out of node 1 into cold_b.
     let gc = |i: usize| -> String {
         if i == n {
-            format!("(max(m_c, 0)*inStream(cold_a.h_outflow) + min(m_c, 0)*{})", pc.h(&format!("T_c_{n}")))
+            format!(
+                "(max(m_c, 0)*inStream(cold_a.h_outflow) + min(m_c, 0)*{})",
+                pc.h(&format!("T_c_{n}"))
+            )
         } else if i == 0 {
-            format!("(max(m_c, 0)*{} + min(m_c, 0)*inStream(cold_b.h_outflow))", pc.h("T_c_1"))
+            format!(
+                "(max(m_c, 0)*{} + min(m_c, 0)*inStream(cold_b.h_outflow))",
+                pc.h("T_c_1")
+            )
         } else {
             format!(
                 "(max(m_c, 0)*{} + min(m_c, 0)*{})",
@@ -448,9 +563,17 @@ pub(crate) fn hx_build(b: &mut Builder<'_>, hot: Side, cold: Side) -> Result<(),
         }
     };
     for i in 1..=n {
-        eqs.push(format!("der(U_h_{i}) = {} - {} - Q_h_{i}", fh(i - 1), fh(i)));
+        eqs.push(format!(
+            "der(U_h_{i}) = {} - {} - Q_h_{i}",
+            fh(i - 1),
+            fh(i)
+        ));
         eqs.push(format!("C_w*der(T_w_{i}) = Q_h_{i} - Q_c_{i}"));
-        eqs.push(format!("der(U_c_{i}) = {} - {} + Q_c_{i}", gc(i), gc(i - 1)));
+        eqs.push(format!(
+            "der(U_c_{i}) = {} - {} + Q_c_{i}",
+            gc(i),
+            gc(i - 1)
+        ));
     }
     eqs.push(format!("hot_a.h_outflow = {}", ph.h("T_h_1")));
     eqs.push(format!("hot_b.h_outflow = {}", ph.h(&format!("T_h_{n}"))));
@@ -541,7 +664,10 @@ fn ntu_decl() -> ComponentDecl {
     .var("T_hin", "K", "hot inlet temperature")
     .var("T_cin", "K", "cold inlet temperature")
     .var("Q", "W", "heat from hot to cold");
-    let mut eqs: Vec<String> = NTU_LETS.iter().map(|(n, e)| format!("{n} := {e}")).collect();
+    let mut eqs: Vec<String> = NTU_LETS
+        .iter()
+        .map(|(n, e)| format!("{n} := {e}"))
+        .collect();
     eqs.extend(NTU_EQS.iter().map(|s| s.to_string()));
     d.equations = eqs;
     d

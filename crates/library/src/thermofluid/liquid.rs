@@ -248,7 +248,8 @@ fn register_correlations(b: &mut Builder<'_>) {
 /// Darcy pressure drop `a.p - b.p` of a circular pipe for mass flow `m_flow` at temperature `T_f`,
 /// written as `fRe*mu*L*m/(2*rho*A*D^2)` with `fRe = f(Re)*Re` (64 when laminar), which is smooth
 /// through zero flow.
-const PIPE_DP: &str = "a.p - b.p = fric(Re_e, roughness/D, 64)*Re_e*mu_of(T_f)*L*m_flow/(2*rho_of(T_f)*A_flow*D^2)";
+const PIPE_DP: &str =
+    "a.p - b.p = fric(Re_e, roughness/D, 64)*Re_e*mu_of(T_f)*L*m_flow/(2*rho_of(T_f)*A_flow*D^2)";
 
 fn pipe_decl() -> ComponentDecl {
     ComponentDecl::new(
@@ -437,7 +438,12 @@ pub(crate) fn junction_stream_eqs(var: &str) -> Vec<String> {
     let ports = ["a", "b", "c"];
     let mut v = Vec::new();
     for (i, p) in ports.iter().enumerate() {
-        let o: Vec<&str> = ports.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, q)| *q).collect();
+        let o: Vec<&str> = ports
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, q)| *q)
+            .collect();
         let (x, y) = (o[0], o[1]);
         v.push(format!(
             "{p}.{var} = (max({x}.m_flow, 0)*inStream({x}.{var}) + max({y}.m_flow, 0)*inStream({y}.{var}) \
@@ -517,7 +523,15 @@ fn pump_decl(name: &str, shaft: bool) -> ComponentDecl {
     .port(liquid_port("outlet", "discharge"));
     d = if shaft {
         d.port(PortDecl::new("shaft", Domain::Shaft, "drive shaft"))
-            .param(ParamDecl::real("w_small", "rad/s", 1.0, "speed regularizing the torque at standstill").positive())
+            .param(
+                ParamDecl::real(
+                    "w_small",
+                    "rad/s",
+                    1.0,
+                    "speed regularizing the torque at standstill",
+                )
+                .positive(),
+            )
     } else {
         d.port(PortDecl::new("N_in", Domain::SignalIn, "drive speed [rpm]"))
     };
@@ -556,10 +570,34 @@ fn pump_build(b: &mut Builder<'_>, shaft: bool) -> Result<(), BuildError> {
     liquid_medium(b, "medium", "")?;
     let map = super::table::pump_map(b)?;
     b.function("map", Arc::new(map));
-    b.var("T_in", VarAttrs::new("K").start(293.15).nominal(300.0).doc("inlet temperature"));
-    b.var("m_flow", VarAttrs::new("kg/s").start(0.0).nominal(1.0).doc("mass flow from inlet to outlet"));
-    b.var("W", VarAttrs::new("W").start(0.0).nominal(1e3).doc("pump work rate"));
-    b.var("E", VarAttrs::new("J").fixed_start(0.0).nominal(1e5).doc("work delivered since t = 0"));
+    b.var(
+        "T_in",
+        VarAttrs::new("K")
+            .start(293.15)
+            .nominal(300.0)
+            .doc("inlet temperature"),
+    );
+    b.var(
+        "m_flow",
+        VarAttrs::new("kg/s")
+            .start(0.0)
+            .nominal(1.0)
+            .doc("mass flow from inlet to outlet"),
+    );
+    b.var(
+        "W",
+        VarAttrs::new("W")
+            .start(0.0)
+            .nominal(1e3)
+            .doc("pump work rate"),
+    );
+    b.var(
+        "E",
+        VarAttrs::new("J")
+            .fixed_start(0.0)
+            .nominal(1e5)
+            .doc("work delivered since t = 0"),
+    );
     b.eqs(&[
         "h_of(T_in) = inStream(inlet.h_outflow)",
         if shaft {

@@ -78,7 +78,10 @@ pub(crate) fn liquid_prop(
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(invalid(param, format!("property {prop:?} is not finite at {t} K")))
+        Err(invalid(
+            param,
+            format!("property {prop:?} is not finite at {t} K"),
+        ))
     }
 }
 
@@ -180,7 +183,8 @@ mod tests {
 
     #[test]
     fn smooth_upwind_rewrites_only_flows() {
-        let t = smooth_upwind("der(U) = max(a.m_flow, 0)*h + min(m_h, 0)*g + min(max(pos.u, 0), 1)");
+        let t =
+            smooth_upwind("der(U) = max(a.m_flow, 0)*h + min(m_h, 0)*g + min(max(pos.u, 0), 1)");
         assert_eq!(
             t,
             "der(U) = noEvent(if a.m_flow >= 0 then 0.5*(a.m_flow + sqrt(a.m_flow^2 + 1e-14)) \

@@ -38,7 +38,10 @@ pub(crate) fn parse_csv(text: &str, file: &str) -> Result<Grid, String> {
                 .ok()
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
-                    format!("{file}: line {row}, column {}: `{s}` is not a finite number", c + 1)
+                    format!(
+                        "{file}: line {row}, column {}: `{s}` is not a finite number",
+                        c + 1
+                    )
                 })
         };
         match &x2 {
@@ -162,7 +165,11 @@ mod tests {
 
     #[test]
     fn csv_parses_and_errors_name_the_cell() {
-        let g = parse_csv("# map\npr, 1000, 2000\n1.0, 1.0, 2.0\n2.0, 0.5, 1.5\n", "m.csv").unwrap();
+        let g = parse_csv(
+            "# map\npr, 1000, 2000\n1.0, 1.0, 2.0\n2.0, 0.5, 1.5\n",
+            "m.csv",
+        )
+        .unwrap();
         assert_eq!(g.x1, vec![1.0, 2.0]);
         assert_eq!(g.x2, vec![1000.0, 2000.0]);
         assert_eq!(g.f, vec![1.0, 2.0, 0.5, 1.5]);

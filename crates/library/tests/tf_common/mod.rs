@@ -11,7 +11,9 @@ pub fn run(rel: &str) -> t2t::Results {
 
 /// As [`run`], letting the caller adjust the simulation options.
 pub fn run_with(rel: &str, adjust: impl FnOnce(&mut t2t::SimOptions)) -> t2t::Results {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel);
     let model = t2t::load(&path).unwrap_or_else(|f| panic!("{rel}: {f}"));
     let compiled = t2t::compile(&model, &t2t::CompileOptions::default())
         .unwrap_or_else(|f| panic!("{rel}: {f}"));
