@@ -249,10 +249,12 @@ pub fn run(a: &RunArgs, interrupt: &AtomicBool) -> Result<(), CliError> {
             warn(&format!("--vars {p}: matches no variable of the model"));
         }
     }
+    let selected;
     let results = if a.vars.is_empty() {
-        all.clone()
+        &all
     } else {
-        all.select(&a.vars)
+        selected = all.select(&a.vars);
+        &selected
     };
 
     let file = dir.join(match a.format {
