@@ -270,7 +270,7 @@ pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, Com
         }
     }
     // Replacement expressions.
-    let mut replacement: Vec<Option<ExprId>> = vec![None; total];
+    let mut replacement: Vec<Option<ExprId>> = Vec::with_capacity(total);
     for a in 0..total {
         let (r, s) = uf.find(a);
         let target = match bound[r] {
@@ -281,7 +281,7 @@ pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, Com
             }
             None => None,
         };
-        replacement[a] = target;
+        replacement.push(target);
     }
     Ok(Aliases {
         replacement,

@@ -231,9 +231,9 @@ pub fn analyze(
                 Role::Parameter { .. } => zero,
                 _ => {
                     let ds = m.der_sym(s);
-                    if !var_of.contains_key(&ds) {
-                        let v = st::VarId(var_sym.len() as u32);
-                        var_of.insert(ds, v);
+                    let next = st::VarId(var_sym.len() as u32);
+                    if let std::collections::hash_map::Entry::Vacant(e) = var_of.entry(ds) {
+                        e.insert(next);
                         var_sym.push(ds);
                     }
                     m.arena.sym(ds)
@@ -304,7 +304,7 @@ pub fn analyze(
     // Final rows: every equation and all its derivatives.
     let mut rows: Vec<DaeEquation> = Vec::with_capacity(pant.incidence.n_eqs());
     let mut differentiated = Vec::new();
-    for e in 0..pant.incidence.n_eqs() {
+    for (e, &residual) in residuals.iter().enumerate().take(pant.incidence.n_eqs()) {
         let orig = pant.original_eq(st::EqId(e as u32));
         let order = pant.eq_order(st::EqId(e as u32));
         let origin = equations[orig.idx()].1.clone();
@@ -312,7 +312,7 @@ pub fn analyze(
             differentiated.push((origin.text.clone(), order));
         }
         rows.push(DaeEquation {
-            residual: residuals[e],
+            residual,
             origin,
             differentiated: order,
         });

@@ -66,8 +66,8 @@ pub fn connect(m: &mut FlatModel) -> Vec<CompileError> {
     }
     let mut groups: FxHashMap<usize, Vec<usize>> = FxHashMap::default();
     let mut order = Vec::new();
-    for i in 0..n {
-        if in_any[i] {
+    for (i, &connected) in in_any.iter().enumerate() {
+        if connected {
             let r = uf.find(i);
             let g = groups.entry(r).or_default();
             if g.is_empty() {
