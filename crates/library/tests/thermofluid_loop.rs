@@ -29,12 +29,12 @@ fn pao_loop_conserves_mass_and_energy_and_splits_20_100() {
     let mut worst: f64 = 0.0;
     let n = t.len();
     let heat_in_total = q_load * t[n - 1] + col("pump.E")[n - 1];
-    for k in 0..n {
-        let balance = q_load * t[k] + col("pump.E")[k] - col("hx.E_hot")[k];
+    for (k, &tk) in t.iter().enumerate() {
+        let balance = q_load * tk + col("pump.E")[k] - col("hx.E_hot")[k];
         let change = stored(k) - stored(0);
         worst = worst.max((change - balance).abs() / heat_in_total);
         if std::env::var("TF_TRACE").is_ok() && k % 10 == 0 {
-            eprintln!("t {:.0} err {:.3e} J", t[k], change - balance);
+            eprintln!("t {tk:.0} err {:.3e} J", change - balance);
         }
     }
     // Split: HX leg flow / valve inlet flow.

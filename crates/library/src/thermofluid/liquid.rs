@@ -726,10 +726,10 @@ component!(
     build: |this, b| {
         let l = liquid_medium(b, "medium", "")?;
         let (tn, ti, to) = (b.value("T_node_design")?, b.value("T_in_design")?, b.value("T_out_design")?);
-        if !(to > ti) {
+        if to <= ti {
             return Err(invalid("T_out_design", "must exceed T_in_design (the oil is heated)"));
         }
-        if !(tn > to) {
+        if tn <= to {
             return Err(invalid("T_node_design", "must exceed T_out_design (heat flows into the oil)"));
         }
         let dh = liquid_prop(&l, LiquidProp::H, to, "T_out_design")? - liquid_prop(&l, LiquidProp::H, ti, "T_in_design")?;

@@ -112,15 +112,13 @@ pub(crate) fn let_text(b: &mut Builder<'_>, name: &str, text: &str) -> Result<()
     Ok(())
 }
 
-/// Half-width of the smooth upwind split, kg/s (see [`smooth_upwind`]).
-pub(crate) const M_EPS: f64 = 1e-7;
-
-/// [`M_EPS`] squared, as equation text.
+/// The square of eps = 1e-7 kg/s, the half-width of the smooth upwind split (see
+/// [`smooth_upwind`]), as equation text.
 const M_EPS2: &str = "1e-14";
 
 /// Rewrites `max(m, 0)` and `min(m, 0)` of a mass flow `m` (a name ending in `m_flow`, or the
 /// HX stream flows `m_h`, `m_c`) as the smooth pair `0.5*(m ± sqrt(m^2 + eps^2))`, eps =
-/// [`M_EPS`]. The pair still sums to `m` and `up(-m) = -down(m)`, so upwind fluxes of two
+/// 1e-7 kg/s. The pair still sums to `m` and `up(-m) = -down(m)`, so upwind fluxes of two
 /// connected components cancel exactly and energy stays conserved, while the residual has no
 /// kink at zero flow (a kink there can stall Newton's line search when flows start at 0).
 pub(crate) fn smooth_upwind(text: &str) -> String {

@@ -154,9 +154,14 @@ pub(crate) fn pump_map(b: &Builder<'_>) -> Result<Table2D, BuildError> {
     } else {
         file.clone()
     };
-    check_grid(&g, &what, true).map_err(|m| invalid("m_flow_map", m))?;
+    let param = if file.is_empty() {
+        "m_flow_map"
+    } else {
+        "map_file"
+    };
+    check_grid(&g, &what, true).map_err(|m| invalid(param, m))?;
     Table2D::new(g.x1, g.x2, g.f, Extrapolation::Linear)
-        .map_err(|e| invalid("m_flow_map", format!("{what}: {e}")))
+        .map_err(|e| invalid(param, format!("{what}: {e}")))
 }
 
 #[cfg(test)]
