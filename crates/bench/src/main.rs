@@ -3,7 +3,10 @@
 //! Subcommands:
 //! - `solver`: the DAE solver (`t2t-solve`) against SUNDIALS IDA on the same problems,
 //!   tolerances and Jacobians (see `docs/performance.md`).
+//! - `compile`: compile time and peak memory of generated models with 1e3..1e5 nodes
+//!   (see `docs/performance.md`).
 
+mod compile;
 mod solver;
 
 use clap::{Parser, Subcommand};
@@ -21,12 +24,16 @@ struct Cli {
 enum Command {
     /// DAE solver vs SUNDIALS IDA (builds a C driver of IDA with gcc).
     Solver(solver::SolverArgs),
+    /// Compile time and peak memory of large generated models (thermal chains and grids, gas
+    /// plenum chains).
+    Compile(compile::CompileArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Solver(args) => solver::run(&args),
+        Command::Compile(args) => compile::run(&args),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
