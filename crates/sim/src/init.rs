@@ -200,14 +200,17 @@ fn solve_init(
     plain: bool,
 ) -> Result<(Vec<f64>, Vec<f64>), String> {
     let n = m.size();
-    let mut yp_col = vec![None; n];
     let mut nz = n;
-    for c in 0..n {
-        if m.differential[c] {
-            yp_col[c] = Some(nz);
-            nz += 1;
-        }
-    }
+    let yp_col: Vec<Option<usize>> = m
+        .differential
+        .iter()
+        .map(|&d| {
+            d.then(|| {
+                nz += 1;
+                nz - 1
+            })
+        })
+        .collect();
     let in_steady = |name: &str| {
         steady
             .iter()
