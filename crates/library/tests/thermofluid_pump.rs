@@ -113,3 +113,24 @@ fn malformed_maps_are_errors_naming_file_and_cell() {
     .to_string();
     assert!(err.contains("/nonexistent/map.csv"), "{err}");
 }
+
+#[test]
+fn shaft_driven_pump_matches_and_draws_w_over_omega() {
+    // Same operating point with the pump on a shaft turning at 7500 rpm (gear 0.8).
+    let text = std::fs::read_to_string(root().join(MODEL)).unwrap();
+    let w = 7500.0 * std::f64::consts::PI / 30.0;
+    let text = text
+        .replace("(type: \"LiquidPump\",", "(type: \"LiquidPumpShaft\",")
+        .replace(
+            "\"n\": (type: \"Constant\", params: { \"k\": 7500.0 }),",
+            &format!("\"n\": (type: \"Constant\", params: {{ \"k\": {w} }}), \"drive\": (type: \"SpeedSource\"),"),
+        )
+        .replace("[\"n.y\", \"pump.N_in\"]", "[\"n.y\", \"drive.u\"], [\"drive.flange\", \"pump.shaft\"]");
+    let r = results_of_text(MODEL, &text);
+    check(&r, "shaft");
+    let (pw, tau) = (last(&r, "pump.W"), last(&r, "pump.shaft.tau"));
+    // tau = W*w/(w^2 + w_small^2), w_small = 1 rad/s.
+    let exact = pw * w / (w * w + 1.0);
+    eprintln!("pump shaft: tau {tau:.9} N.m (W/w {:.9})", pw / w);
+    assert!((tau - exact).abs() < 1e-9 * exact);
+}
