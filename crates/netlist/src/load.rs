@@ -378,6 +378,15 @@ impl<'o> Loader<'o> {
     fn check_subsystem_ports(&mut self) {
         let mut new = Vec::new();
         for m in &self.files {
+            // Both checks below only concern subsystem instances: skip files without any (the
+            // per-path work, a `format!` per connection path, is then saved).
+            let has_subsystems = m
+                .components
+                .iter()
+                .any(|c| matches!(c.kind, Some(ComponentKind::File { file: Some(_), .. })));
+            if !has_subsystems {
+                continue;
+            }
             // Components by name (the first of a name, as `ModelFile::component` finds it): a
             // linear `component()` per connection path made this check quadratic.
             let mut by_name: HashMap<&str, &Component> = HashMap::with_capacity(m.components.len());
@@ -543,8 +552,16 @@ fn missing_file_hint(target: &Path, virt: &[(PathBuf, String)]) -> Option<String
 /// Parses with our parser and double-checks with ron; returns the tree if our parser succeeded.
 /// A syntax error is reported with ron's message and position when ron also rejects the text.
 fn syntax_check(text: &str, id: FileId, diags: &mut Vec<Diagnostic>) -> Option<syntax::SVal> {
-    let ours = syntax::parse(text, id);
-    let theirs = ron::from_str::<ron::Value>(text).err();
+    // The two parsers are independent: run ron's on a second thread (wall time of loading a
+    // large file is the slower of the two instead of their sum).
+    let (ours, theirs) = std::thread::scope(|s| {
+        let theirs = s.spawn(|| ron::from_str::<ron::Value>(text).err());
+        let ours = syntax::parse(text, id);
+        let theirs = theirs
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (ours, theirs)
+    });
     let file = crate::span::SourceFile::new("", "", text);
     let ron_span = |e: &ron::error::SpannedError| {
         let s = file.offset_of(e.span.start.line, e.span.start.col);
