@@ -35,9 +35,9 @@ fn jacobian_error(c: &t2t::CompiledModel, seed: u64) -> f64 {
         let mut jac = vec![0.0; c.row_idx.len()];
         c.assemble_jacobian(&mut ws, t, &y, &yp, None, cj, &mut jac);
         let (mut up, mut dn) = (vec![0.0; n], vec![0.0; n]);
-        for j in 0..n {
-            // Perturb y_j and y'_j together: the difference quotient is then dF/dy + cj dF/dy'.
-            let h = 1e-4 * y[j].abs().max(c.nominal[j]).max(1e-6);
+        // Central difference of column j with step h: perturbing y_j and y'_j together gives
+        // dF/dy + cj dF/dy'.
+        let mut central = |j: usize, h: f64, out: &mut Vec<f64>| {
             let (mut yu, mut yd, mut pu, mut pd) = (y.clone(), y.clone(), yp.clone(), yp.clone());
             yu[j] += h;
             yd[j] -= h;
@@ -45,24 +45,37 @@ fn jacobian_error(c: &t2t::CompiledModel, seed: u64) -> f64 {
             pd[j] -= cj * h;
             c.eval_residual(&mut ws, t, &yu, &pu, None, &mut up);
             c.eval_residual(&mut ws, t, &yd, &pd, None, &mut dn);
+            out.clear();
+            out.extend((0..n).map(|i| (up[i] - dn[i]) / (2.0 * h)));
+        };
+        // Magnitude of the terms of each row, max_k |J_ik| max(|y_k|, nominal_k): a difference
+        // quotient of that row cannot resolve less than about eps * magnitude / h.
+        let mut terms = vec![0.0f64; n];
+        for k in 0..n {
+            for p in c.col_ptr[k]..c.col_ptr[k + 1] {
+                let i = c.row_idx[p];
+                terms[i] = terms[i].max(jac[p].abs() * y[k].abs().max(c.nominal[k]));
+            }
+        }
+        let (mut fd1, mut fd2) = (Vec::new(), Vec::new());
+        for j in 0..n {
+            let h = 1e-4 * y[j].abs().max(c.nominal[j]).max(1e-6);
+            central(j, h, &mut fd1);
+            central(j, h / 4.0, &mut fd2);
             for i in 0..n {
-                let fd = (up[i] - dn[i]) / (2.0 * h);
-                let exact = (c.col_ptr[j]..c.col_ptr[j + 1])
-                    .find(|&k| c.row_idx[k] == i)
-                    .map_or(0.0, |k| jac[k]);
-                // Relative to the entry, with a floor of 1e-3 of the row's largest entry: central
-                // differences carry round-off of about eps*|F|/h ~ 1e-12 of the row scale, which
-                // must not count as an error on entries that are exactly zero. A wrong entry is
-                // still caught down to 1e-9 of the row scale.
-                let row_scale = (0..n)
-                    .filter_map(|jj| {
-                        (c.col_ptr[jj]..c.col_ptr[jj + 1])
-                            .find(|&k| c.row_idx[k] == i)
-                            .map(|k| jac[k].abs())
-                    })
-                    .fold(0.0, f64::max);
-                let scale = exact.abs().max(fd.abs()).max(1e-3 * row_scale).max(1e-12);
-                worst = worst.max((fd - exact).abs() / scale);
+                // Richardson extrapolation removes the O(h^2) truncation error; what the two
+                // step sizes still disagree on is the difference quotient's own uncertainty
+                // (round-off, or a regularization sharper than the step), which is not held
+                // against the exact Jacobian. A wrong entry differs consistently at both steps.
+                let fd = (16.0 * fd2[i] - fd1[i]) / 15.0;
+                let uncertainty = (fd1[i] - fd2[i]).abs() + 100.0 * f64::EPSILON * terms[i] / (h / 4.0);
+                let exact = (c.col_ptr[j]..c.col_ptr[j + 1]).find(|&k| c.row_idx[k] == i).map_or(0.0, |k| jac[k]);
+                let scale = exact.abs().max(fd.abs()).max(1e-12);
+                let e = ((fd - exact).abs() - uncertainty).max(0.0) / scale;
+                if e > 1e-6 && std::env::var("JACDBG").is_ok() {
+                    eprintln!("row {i} ({}) col {j} ({}): exact {exact} fd {fd} +- {uncertainty}", c.row_origin[i].text, c.names[j]);
+                }
+                worst = worst.max(e);
             }
         }
     }

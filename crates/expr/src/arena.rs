@@ -512,11 +512,22 @@ impl Arena {
 
     /// A smooth positive part `(x + sqrt(x^2 + eps^2)) / 2`: always positive, equal to `eps/2` at
     /// zero, tends to `max(x, 0)`. Used as the mixing weight of stream connections.
+    ///
+    /// For `x < 0` it is evaluated as the algebraically equal `eps^2 / (2 (sqrt(x^2 + eps^2) - x))`,
+    /// which avoids the cancellation of `x + sqrt(x^2 + eps^2)` (the branch switch is a live,
+    /// non-event relation: both forms agree in value and slope).
     pub fn smooth_positive(&mut self, x: ExprId, eps: f64) -> ExprId {
         let e = self.constant(eps);
         let r = self.reg_square_root_sum(x, e);
         let s = self.add(x, r);
-        self.scale(0.5, s)
+        let positive = self.scale(0.5, s);
+        let e2 = self.constant(eps * eps);
+        let d = self.sub(r, x);
+        let d2 = self.scale(2.0, d);
+        let negative = self.div(e2, d2);
+        let zero = self.zero();
+        let c = self.relation(RelOp::Ge, x, zero, false);
+        self.if_then_else(c, positive, negative)
     }
 
     fn reg_square_root_sum(&mut self, x: ExprId, eps: ExprId) -> ExprId {
