@@ -68,6 +68,9 @@ fn pump_follows_map_work_and_temperature_rise() {
     let csv = root().join("models/tests/tf_pump_map.csv");
     let text = with_file(csv.to_str().unwrap()).replace("0.0, 0.8, 1.6,", "0.0, 9.8, 9.6,");
     check(&results_of_text(MODEL, &text), "map_file");
+    let ron = root().join("models/tests/tf_pump_map.ron");
+    let text = with_file(ron.to_str().unwrap()).replace("0.0, 0.8, 1.6,", "0.0, 9.8, 9.6,");
+    check(&results_of_text(MODEL, &text), "RON map_file");
 }
 
 #[test]

@@ -513,9 +513,10 @@ fn pump_decl(name: &str, shaft: bool) -> ComponentDecl {
              Reverse flow passes enthalpy through unchanged. Map: bilinear Table2D over \
              (pressure ratio, speed in rpm) with linear extrapolation, from the list params \
              `pr`, `speed`, `m_flow_map` (row-major, one row per pressure ratio) or, when \
-             `map_file` is not empty, from a CSV file (absolute or relative to the current \
-             directory; `#` comments; header `label, N_1, N_2, ...`; rows `pr_i, m_i1, m_i2, \
-             ...`). Breakpoints must strictly increase and the flow must not increase with \
+             `map_file` is not empty, from a file (absolute or relative to the current \
+             directory): `.ron` as `(pr: [...], speed: [...], m_flow: [[...], ...])` (one list \
+             per pressure ratio), otherwise CSV (`#` comments; header `label, N_1, N_2, ...`; \
+             rows `pr_i, m_i1, m_i2, ...`). Breakpoints must strictly increase and the flow must not increase with \
              pressure ratio; errors name the file, row and column."
         },
     )
@@ -545,7 +546,7 @@ fn pump_decl(name: &str, shaft: bool) -> ComponentDecl {
             Some(vec![0.0, 1.0, 2.0, 0.0, 0.5, 1.5, 0.0, 0.0, 1.0]),
             "map mass flow, row-major (len(pr) rows of len(speed))",
         ))
-        .param(ParamDecl::text("map_file", "", "CSV map file (empty: use the list params)"))
+        .param(ParamDecl::text("map_file", "", "map file, .ron or CSV (empty: use the list params)"))
         .param(liquid_medium_param("JP8"))
         .var("T_in", "K", "inlet temperature (h_of(T_in) = inStream(inlet.h_outflow))")
         .var("m_flow", "kg/s", "mass flow from inlet to outlet")

@@ -79,6 +79,103 @@ pub(crate) fn parse_csv(text: &str, file: &str) -> Result<Grid, String> {
     Ok(Grid { x1, x2, f })
 }
 
+/// Parses a RON map file `(pr: [...], speed: [...], m_flow: [[...], ...])`: `pr` the row
+/// breakpoints, `speed` the column breakpoints, `m_flow` one list per row (`//` comments).
+/// A small hand parser of exactly this shape (no RON dependency).
+pub(crate) fn parse_ron(text: &str, file: &str) -> Result<Grid, String> {
+    let clean: String = text
+        .lines()
+        .map(|l| l.split("//").next().unwrap_or(""))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let body = clean.trim();
+    let body = body
+        .strip_prefix('(')
+        .and_then(|b| b.strip_suffix(')'))
+        .ok_or_else(|| {
+            format!("{file}: expected `(pr: [...], speed: [...], m_flow: [[...], ...])`")
+        })?;
+    let field = |key: &str| -> Result<&str, String> {
+        let mut at = 0;
+        while let Some(i) = body[at..].find(key) {
+            let k = at + i;
+            let before_ok = k == 0
+                || !body.as_bytes()[k - 1].is_ascii_alphanumeric()
+                    && body.as_bytes()[k - 1] != b'_';
+            let rest = body[k + key.len()..].trim_start();
+            if before_ok && rest.starts_with(':') {
+                let rest = rest[1..].trim_start();
+                if !rest.starts_with('[') {
+                    return Err(format!("{file}: `{key}` must be a list"));
+                }
+                let mut depth = 0;
+                for (j, c) in rest.char_indices() {
+                    match c {
+                        '[' => depth += 1,
+                        ']' => {
+                            depth -= 1;
+                            if depth == 0 {
+                                return Ok(&rest[1..j]);
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+                return Err(format!("{file}: unbalanced brackets in `{key}`"));
+            }
+            at = k + key.len();
+        }
+        Err(format!("{file}: missing field `{key}`"))
+    };
+    let numbers = |what: &str, s: &str| -> Result<Vec<f64>, String> {
+        s.split(',')
+            .map(str::trim)
+            .filter(|x| !x.is_empty())
+            .enumerate()
+            .map(|(i, x)| {
+                x.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        format!(
+                            "{file}: {what}, entry {}: `{x}` is not a finite number",
+                            i + 1
+                        )
+                    })
+            })
+            .collect()
+    };
+    let x1 = numbers("pr", field("pr")?)?;
+    let x2 = numbers("speed", field("speed")?)?;
+    let rows = field("m_flow")?;
+    let mut f = Vec::new();
+    let mut n_rows = 0;
+    let mut rest = rows;
+    while let Some(i) = rest.find('[') {
+        let j = rest[i..]
+            .find(']')
+            .ok_or_else(|| format!("{file}: unbalanced brackets in `m_flow`"))?;
+        n_rows += 1;
+        let row = numbers(&format!("m_flow row {n_rows}"), &rest[i + 1..i + j])?;
+        if row.len() != x2.len() {
+            return Err(format!(
+                "{file}: m_flow row {n_rows} has {} values, expected {} (one per speed)",
+                row.len(),
+                x2.len()
+            ));
+        }
+        f.extend(row);
+        rest = &rest[i + j + 1..];
+    }
+    if n_rows != x1.len() {
+        return Err(format!(
+            "{file}: m_flow has {n_rows} rows, expected {} (one per pr)",
+            x1.len()
+        ));
+    }
+    Ok(Grid { x1, x2, f })
+}
+
 /// Checks the grid: axes strictly increasing, sizes consistent, values finite, and values
 /// non-increasing along the first axis (`decreasing_in_x1`, e.g. pump flow vs pressure ratio).
 /// `what` names the source (file or parameters) in messages.
@@ -133,8 +230,8 @@ pub(crate) fn check_grid(g: &Grid, what: &str, decreasing_in_x1: bool) -> Result
     Ok(())
 }
 
-/// The pump map of a component: from `map_file` (CSV, absolute or relative to the current
-/// directory) when that text parameter is not empty, else from the list parameters `pr`,
+/// The pump map of a component: from `map_file` (`.ron` as [`parse_ron`], otherwise CSV;
+/// absolute or relative to the current directory) when that text parameter is not empty, else from the list parameters `pr`,
 /// `speed` and `m_flow_map` (row-major: one row per pressure ratio).
 pub(crate) fn pump_map(b: &Builder<'_>) -> Result<Table2D, BuildError> {
     let file = b.text("map_file")?.to_string();
@@ -147,7 +244,11 @@ pub(crate) fn pump_map(b: &Builder<'_>) -> Result<Table2D, BuildError> {
     } else {
         let text = std::fs::read_to_string(Path::new(&file))
             .map_err(|e| invalid("map_file", format!("cannot read `{file}`: {e}")))?;
-        parse_csv(&text, &file).map_err(|m| invalid("map_file", m))?
+        if file.ends_with(".ron") {
+            parse_ron(&text, &file).map_err(|m| invalid("map_file", m))?
+        } else {
+            parse_csv(&text, &file).map_err(|m| invalid("map_file", m))?
+        }
     };
     let what = if file.is_empty() {
         "pump map (params pr, speed, m_flow_map)".to_string()
@@ -186,6 +287,27 @@ mod tests {
         let g = parse_csv("pr, 1000\n2.0, 1.0\n1.0, 2.0\n", "m.csv").unwrap();
         let e = check_grid(&g, "m.csv", true).unwrap_err();
         assert!(e.contains("strictly increase: entry 2"), "{e}");
+        let r = parse_ron(
+            "// map\n(pr: [1.0, 2.0], speed: [1000, 2000], m_flow: [[1.0, 2.0], [0.5, 1.5]])",
+            "m.ron",
+        )
+        .unwrap();
+        assert_eq!(
+            r,
+            parse_csv("pr, 1000, 2000\n1.0, 1.0, 2.0\n2.0, 0.5, 1.5\n", "m.csv").unwrap()
+        );
+        let e = parse_ron(
+            "(pr: [1.0, 2.0], speed: [1], m_flow: [[1.0], [x]])",
+            "m.ron",
+        )
+        .unwrap_err();
+        assert!(e.contains("m.ron: m_flow row 2, entry 1"), "{e}");
+        let e = parse_ron(
+            "(pr: [1.0, 2.0], speed: [1, 2], m_flow: [[1.0, 2.0]])",
+            "m.ron",
+        )
+        .unwrap_err();
+        assert!(e.contains("1 rows, expected 2"), "{e}");
         let g = parse_csv("pr, 1000\n1.0, 1.0\n2.0, 2.0\n", "m.csv").unwrap();
         let e = check_grid(&g, "m.csv", true).unwrap_err();
         assert!(e.contains("row 2, column 1"), "{e}");
