@@ -87,3 +87,42 @@ fn wall_time_constant_after_hot_inlet_step() {
     );
     assert!(((t63 - tau) / tau).abs() < 0.05);
 }
+
+#[test]
+fn convection_per_node_follows_gnielinski_and_laminar_nu() {
+    let r = run("models/tests/tf_hx_correlation.ron");
+    let air = t2t_media::Gas::air();
+    // Default geometry: core 0.3 x 0.2 x 0.1 m, metal fraction 0.3, half the void per stream,
+    // D_h = 2 mm, N = 3.
+    let v_stream = 0.5 * 0.7 * 0.3 * 0.2 * 0.1;
+    let (a_flow, a_ht, dh, cp, n) = (v_stream / 0.3, 4.0 * v_stream / 2e-3, 2e-3, 1004.5, 3.0);
+    for (side, m, tvar) in [("hot", 0.5, "T_h"), ("cold", 0.05, "T_c")] {
+        for i in 1..=3 {
+            let t = last(&r, &format!("hx.{tvar}_{i}"));
+            let tw = last(&r, &format!("hx.T_w_{i}"));
+            let q = if side == "hot" {
+                last(&r, &format!("hx.Q_h_{i}"))
+            } else {
+                -last(&r, &format!("hx.Q_c_{i}"))
+            };
+            let ha = q / (t - tw);
+            let (mu, k) = (air.mu(t, 0.0).unwrap(), air.k(t, 0.0).unwrap());
+            let re = m * dh / (a_flow * mu);
+            let pr = mu * cp / k;
+            let nu = t2t_media::heat::nusselt(re, pr, 3.66);
+            let exact = nu * k / dh * a_ht / n;
+            eprintln!("hx {side} node {i}: Re {re:.1}, Pr {pr:.4}, Nu {nu:.4}, hA {ha:.6} W/K (correlation {exact:.6})");
+            if side == "hot" {
+                assert!(re > 3000.0, "hot side should be turbulent: {re}");
+                let gn = t2t_media::heat::gnielinski_petukhov(re, pr);
+                assert!((nu - gn).abs() < 1e-12 * gn);
+            } else {
+                assert!(re < 2300.0 && (nu - 3.66).abs() < 1e-12);
+            }
+            assert!(
+                (ha - exact).abs() < 1e-7 * exact,
+                "{side} {i}: {ha} vs {exact}"
+            );
+        }
+    }
+}
