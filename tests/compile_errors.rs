@@ -12,9 +12,13 @@ fn err_dir() -> PathBuf {
 /// Renders every diagnostic of loading and compiling `path`, with the path shown relative to the
 /// workspace root so the snapshot does not depend on the checkout location.
 fn render(path: &Path) -> String {
-    let rel = format!("models/tests/err/{}", path.file_name().unwrap().to_string_lossy());
+    let rel = format!(
+        "models/tests/err/{}",
+        path.file_name().unwrap().to_string_lossy()
+    );
     let text = std::fs::read_to_string(path).unwrap();
-    let result = t2t::load_str(&rel, &text).and_then(|m| t2t::compile(&m, &t2t::CompileOptions::default()).map(|_| ()));
+    let result = t2t::load_str(&rel, &text)
+        .and_then(|m| t2t::compile(&m, &t2t::CompileOptions::default()).map(|_| ()));
     match result {
         Ok(()) => String::from("(compiled without error)\n"),
         Err(f) => f.diagnostics.join("\n") + "\n",
@@ -33,14 +37,26 @@ fn compile_diagnostics_match_their_snapshots() {
         })
         .collect();
     files.sort();
-    assert!(files.len() >= 13, "compile error corpus is missing files: {files:?}");
+    assert!(
+        files.len() >= 13,
+        "compile error corpus is missing files: {files:?}"
+    );
     let mut failures = Vec::new();
     for f in &files {
         // A panic anywhere is a failure of its own, reported with the file.
-        let got = std::panic::catch_unwind(|| render(f)).unwrap_or_else(|_| format!("PANIC on {}\n", f.display()));
+        let got = std::panic::catch_unwind(|| render(f))
+            .unwrap_or_else(|_| format!("PANIC on {}\n", f.display()));
         assert!(!got.contains("PANIC"), "{got}");
-        assert!(!got.contains("(compiled without error)"), "{} compiled", f.display());
-        assert!(got.contains("models/tests/err/compile_"), "{}: no file position:\n{got}", f.display());
+        assert!(
+            !got.contains("(compiled without error)"),
+            "{} compiled",
+            f.display()
+        );
+        assert!(
+            got.contains("models/tests/err/compile_"),
+            "{}: no file position:\n{got}",
+            f.display()
+        );
         let snap = f.with_extension("snap");
         if bless {
             std::fs::write(&snap, &got).unwrap();
@@ -51,5 +67,9 @@ fn compile_diagnostics_match_their_snapshots() {
             failures.push(format!("--- {}\n+++ actual\n{got}", snap.display()));
         }
     }
-    assert!(failures.is_empty(), "snapshots differ (re-bless with T2T_BLESS=1):\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "snapshots differ (re-bless with T2T_BLESS=1):\n{}",
+        failures.join("\n")
+    );
 }

@@ -39,6 +39,8 @@ pub struct CompileStats {
     pub unknowns: usize,
     /// States.
     pub states: usize,
+    /// Unknowns the solver iterates on after causalization.
+    pub solver_unknowns: usize,
     /// Nonzeros of the iteration matrix.
     pub jacobian_nnz: usize,
     /// Event indicators.
@@ -56,8 +58,10 @@ pub struct CompileStats {
 pub struct CompiledModel {
     /// The flat model (names, attributes, expressions).
     pub flat: FlatModel,
-    /// The DAE structure.
+    /// The DAE the solver integrates (after causalization: states and iteration variables).
     pub dae: Dae,
+    /// The sorted index-1 system before causalization: every block, for reports.
+    pub structure: Dae,
     /// Column names.
     pub names: Vec<String>,
     /// Whether each column is differential.
@@ -116,6 +120,7 @@ pub struct CompiledModel {
 pub fn generate(
     mut flat: FlatModel,
     dae: Dae,
+    structure: Dae,
     replacement: &[Option<ExprId>],
     mut stats: CompileStats,
 ) -> Result<CompiledModel, CompileError> {
@@ -311,13 +316,14 @@ pub fn generate(
                 .unwrap_or_else(|| a.start.map_or(1.0, |v| v.abs().max(1.0)))
         })
         .collect();
-    stats.equations = dae.equations.len();
-    stats.unknowns = n;
+    stats.equations = structure.equations.len();
+    stats.unknowns = structure.columns.len();
     stats.states = dae.differential.iter().filter(|&&d| d).count();
+    stats.solver_unknowns = n;
     stats.jacobian_nnz = row_idx.len();
     stats.events = relations.len();
-    stats.blocks = dae.block_sizes.len();
-    stats.largest_block = dae.block_sizes.iter().copied().max().unwrap_or(0);
+    stats.blocks = structure.block_sizes.len();
+    stats.largest_block = structure.block_sizes.iter().copied().max().unwrap_or(0);
     let row_origin = dae.equations.iter().map(|e| e.origin.clone()).collect();
     Ok(CompiledModel {
         differential: dae.differential.clone(),
@@ -346,6 +352,7 @@ pub fn generate(
         init_origin,
         stats,
         dae,
+        structure,
     })
 }
 

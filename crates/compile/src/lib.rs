@@ -17,6 +17,7 @@ mod connect;
 mod error;
 mod flat;
 pub mod instantiate;
+pub mod reduce;
 
 pub use analyze::{Access, Dae, DaeEquation};
 pub use codegen::{CompileStats, CompiledModel, Workspaces, BANK_P, BANK_Y, BANK_YP};
@@ -98,7 +99,31 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
     let dae = analyze::analyze(&mut flat, equations, &unknowns).map_err(|e| vec![e])?;
     stats.timings.push(("structure", t.elapsed().as_secs_f64()));
     let t = Instant::now();
-    let mut compiled = codegen::generate(flat, dae, &replacement, stats).map_err(|e| vec![e])?;
+    let (reduced, eliminated) = reduce::reduce(&mut flat, &dae);
+    replacement.resize(flat.syms.len(), None);
+    if !eliminated.solved.is_empty() {
+        let map: rustc_hash::FxHashMap<SymId, t2t_expr::ExprId> =
+            eliminated.solved.iter().copied().collect();
+        let earlier: Vec<(usize, t2t_expr::ExprId)> = replacement
+            .iter()
+            .enumerate()
+            .filter_map(|(i, r)| r.map(|r| (i, r)))
+            .collect();
+        let roots: Vec<t2t_expr::ExprId> = earlier.iter().map(|e| e.1).collect();
+        let rewritten = flat
+            .arena
+            .substitute_many(&roots, &mut |s| map.get(&s).copied());
+        for ((i, _), r) in earlier.into_iter().zip(rewritten) {
+            replacement[i] = Some(r);
+        }
+        for &(s, e) in &eliminated.solved {
+            replacement[s.0 as usize] = Some(e);
+        }
+    }
+    stats.timings.push(("causalize", t.elapsed().as_secs_f64()));
+    let t = Instant::now();
+    let mut compiled =
+        codegen::generate(flat, reduced, dae, &replacement, stats).map_err(|e| vec![e])?;
     compiled
         .stats
         .timings

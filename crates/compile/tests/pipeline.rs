@@ -104,11 +104,19 @@ fn rc_circuit_counts_after_alias_elimination() {
     // components) reduce to the resistor voltage, the loop current and the capacitor voltage:
     // every pin potential is a constant (ground, source) or an alias of C1.v, and every pin
     // current an alias of the loop current.
-    let mut names = c.names.clone();
+    let mut names: Vec<String> = c
+        .structure
+        .columns
+        .iter()
+        .map(|&s| c.flat.name_of(s))
+        .collect();
     names.sort();
     assert_eq!(names, ["C1.v", "R1.i", "R1.v"]);
     assert_eq!(c.stats.states, 1);
     assert_eq!(c.stats.equations, 3);
+    // Causalization solves R1.v = 10 - C1.v and R1.i = R1.v/R explicitly: the solver integrates
+    // the capacitor voltage alone.
+    assert_eq!(c.names, ["C1.v"]);
     check_jacobian(&c, 1);
 }
 

@@ -189,6 +189,17 @@ pub(crate) fn initialize(
     solve_init(m, steady, rel, t0, &guess, false)
 }
 
+/// Consistent algebraic unknowns and derivatives for the states `y` at `t` (after an event
+/// changed the discrete state): the states are kept, everything else is solved.
+pub(crate) fn reinitialize(
+    m: &CompiledModel,
+    rel: &[bool],
+    t: f64,
+    y: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    solve_init(m, &[], rel, t, y, true)
+}
+
 /// Solves the initial system from the guess `y_guess`. With `plain`, the conditions are just the
 /// start values of all states (no initial equations, no steady state, no consistency checks).
 fn solve_init(
@@ -226,7 +237,7 @@ fn solve_init(
     for c in 0..n {
         if plain {
             if m.differential[c] {
-                conds.push(Cond::Start(c, m.y0[c]));
+                conds.push(Cond::Start(c, y_guess[c]));
             }
         } else if m.differential[c] && in_steady(&m.names[c]) {
             conds.push(Cond::Steady(c));
@@ -460,6 +471,9 @@ fn solve_init(
     z[..n].copy_from_slice(y_guess);
     let opts = NewtonOptions {
         max_iters: 100,
+        rtol: 1e-8,
+        atol: 1e-8,
+        residual_tol: 1e-6,
         ..NewtonOptions::default()
     };
     // The step test weighs each unknown by its magnitude at the start of a solve; unknowns that

@@ -155,6 +155,8 @@ pub struct Summary {
     pub algebraic_blocks: usize,
     /// Event indicators.
     pub events: usize,
+    /// Unknowns the solver iterates on after causalization (states plus tear variables).
+    pub solver_unknowns: usize,
     /// Equations and variables before alias elimination.
     pub flat_equations: usize,
     /// Aliases and constants removed.
@@ -186,12 +188,13 @@ impl Compiled {
             states: s.states,
             algebraic_blocks: self
                 .model
-                .dae
+                .structure
                 .block_sizes
                 .iter()
                 .filter(|&&b| b > 1)
                 .count(),
             events: s.events,
+            solver_unknowns: s.solver_unknowns,
             flat_equations: s.flat_equations,
             eliminated: s.aliases + s.constants,
         }
@@ -231,21 +234,28 @@ impl Compiled {
                 m.dae.dummies.join(", ")
             );
         }
-        let states: Vec<&str> = m
-            .names
+        let st = &m.structure;
+        let col_names: Vec<String> = st.columns.iter().map(|&c| m.flat.name_of(c)).collect();
+        let states: Vec<&str> = col_names
             .iter()
-            .zip(&m.differential)
+            .zip(&st.differential)
             .filter(|(_, &d)| d)
             .map(|(n, _)| n.as_str())
             .collect();
         let _ = writeln!(s, "states: {}", states.join(", "));
+        let _ = writeln!(
+            s,
+            "solver unknowns after causalization: {} ({})",
+            m.size(),
+            m.names.join(", ")
+        );
         let _ = writeln!(s, "blocks in evaluation order:");
-        for (i, (rows, cols)) in m.dae.blocks.iter().enumerate() {
+        for (i, (rows, cols)) in st.blocks.iter().enumerate() {
             let unknowns: Vec<String> = cols
                 .iter()
                 .map(|&c| {
-                    let n = &m.names[c as usize];
-                    if m.differential[c as usize] {
+                    let n = &col_names[c as usize];
+                    if st.differential[c as usize] {
                         format!("der({n})")
                     } else {
                         n.clone()
@@ -255,7 +265,7 @@ impl Compiled {
             let mut comps: Vec<&str> = rows
                 .iter()
                 .map(|&r| {
-                    let c = m.row_origin[r as usize].component.as_str();
+                    let c = st.equations[r as usize].origin.component.as_str();
                     if c.is_empty() {
                         "(connection)"
                     } else {
@@ -285,7 +295,7 @@ impl Compiled {
                 if let Some((tears, residuals)) = self.tear_block(rows, cols) {
                     let names: Vec<&str> = tears
                         .iter()
-                        .map(|&c| m.names[c as usize].as_str())
+                        .map(|&c| col_names[c as usize].as_str())
                         .collect();
                     let _ = writeln!(
                         s,
@@ -309,7 +319,7 @@ impl Compiled {
         let syms: Vec<t2t_expr::SymId> = cols.iter().map(|&c| self.block_sym(c)).collect();
         let mut lists = Vec::with_capacity(rows.len());
         for &r in rows {
-            let res = m.dae.equations[r as usize].residual;
+            let res = m.structure.equations[r as usize].residual;
             let mut used = Vec::new();
             arena.symbols(res, &mut used);
             let mut l = Vec::new();
@@ -320,7 +330,7 @@ impl Compiled {
                 let d = arena.diff(res, sym).ok()?;
                 let mut dused = Vec::new();
                 arena.symbols(d, &mut dused);
-                let free_of_unknowns = !dused.iter().any(|u| m.dae.access.contains_key(u));
+                let free_of_unknowns = !dused.iter().any(|u| m.structure.access.contains_key(u));
                 let solvable = arena.as_const(d) != Some(0.0) && free_of_unknowns;
                 l.push((t2t_structure::VarId(j as u32), solvable));
             }
@@ -342,9 +352,9 @@ impl Compiled {
     /// state derivatives), the variable otherwise.
     fn block_sym(&self, c: u32) -> t2t_expr::SymId {
         let m = &self.model;
-        if m.differential[c as usize] {
+        if m.structure.differential[c as usize] {
             if let Some((k, _)) = m
-                .dae
+                .structure
                 .access
                 .iter()
                 .find(|(_, a)| **a == t2t_compile::Access::Yp(c))
@@ -352,7 +362,7 @@ impl Compiled {
                 return *k;
             }
         }
-        m.dae.columns[c as usize]
+        m.structure.columns[c as usize]
     }
 
     fn block_is_linear(&self, rows: &[u32], cols: &[u32]) -> bool {
@@ -361,7 +371,7 @@ impl Compiled {
         let mut arena = m.flat.arena.clone();
         let syms: Vec<t2t_expr::SymId> = cols.iter().map(|&c| self.block_sym(c)).collect();
         for &r in rows {
-            let res = m.dae.equations[r as usize].residual;
+            let res = m.structure.equations[r as usize].residual;
             for &s in &syms {
                 let Ok(d) = arena.diff(res, s) else {
                     return false;
@@ -675,6 +685,32 @@ pub fn simulate(
         .unwrap_or(opts.stop_time / 500.0);
     let mut ws = m.workspaces();
     let n = m.size();
+    if n == 0 {
+        // Everything is an explicit function of time: evaluate the outputs on the grid.
+        let mut all = vec![0.0; m.output_names.len()];
+        let mut row = vec![0.0; keep.len()];
+        let mut k = 0u64;
+        loop {
+            let t = (k as f64 * interval).min(opts.stop_time);
+            m.eval_outputs(&mut ws, t, &[], &[], None, &mut all);
+            for (r, &i) in row.iter_mut().zip(&keep) {
+                *r = all[i];
+            }
+            results.push_row(t, &row);
+            if !progress(t) {
+                return outcome(results, SimStats::default(), None, true);
+            }
+            if t >= opts.stop_time {
+                break;
+            }
+            k += 1;
+        }
+        let stats = SimStats {
+            wall_s: t0.elapsed().as_secs_f64(),
+            ..SimStats::default()
+        };
+        return outcome(results, stats, None, false);
+    }
     let mut relations = vec![false; m.relations.len()];
     m.eval_relations(&mut ws, 0.0, &m.y0, &vec![0.0; n], &mut relations);
     let (y0, yp0) = match init::initialize(m, &c.info.steady_state, &relations, 0.0) {
@@ -731,14 +767,6 @@ pub fn simulate(
             wall_s: t0.elapsed().as_secs_f64(),
         }
     };
-    if let Err(e) = sim.calc_ic() {
-        return outcome(
-            results,
-            stats_of(&sim, &t0),
-            Some(format!("initialization failed at t = 0: {e}")),
-            false,
-        );
-    }
     {
         let (t, y, yp) = sim.solution();
         let rel = sim.problem().relations.clone();
@@ -780,10 +808,12 @@ pub fn simulate(
                     rel[h.index] = if h.rising { upward_true } else { !upward_true };
                 }
                 sim.problem_mut().relations.clone_from(&rel);
-                if let Err(e) = sim
-                    .reinit(t, &y, &yp)
-                    .and_then(|_| sim.calc_ic().map(|_| ()))
-                {
+                // The states are kept; algebraic unknowns and derivatives follow the new
+                // discrete state.
+                let restart = init::reinitialize(m, &rel, t, &y)
+                    .and_then(|(y1, yp1)| sim.reinit(t, &y1, &yp1).map_err(|e| e.to_string()));
+                if let Err(e) = restart {
+                    let _ = yp;
                     return outcome(
                         results,
                         stats_of(&sim, &t0),

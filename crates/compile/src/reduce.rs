@@ -1,0 +1,195 @@
+//! Causalization: the sorted index-1 DAE is reduced to the states and the tear variables.
+//!
+//! Blocks are visited in BLT order. A 1x1 block whose equation is linear in its unknown with a
+//! coefficient free of unknowns is solved symbolically, `v = -F(v = 0) / (dF/dv)`, and `v` is
+//! substituted away everywhere after it. A larger algebraic block is torn (t2t-structure's
+//! heuristic on the same solvability flags): its assigned variables are solved in sequence, and
+//! only the tear variables and residual equations remain. Blocks that contain a state derivative,
+//! variables with a fixed start value (kept so that initialization can check them) and
+//! unsolvable entries are kept as they are.
+//!
+//! The solver then sees only states plus the unknowns that really need iteration; every
+//! eliminated variable is reconstructed for output from its expression, exactly.
+
+use rustc_hash::{FxHashMap, FxHashSet};
+use t2t_expr::{ExprId, SymId};
+use t2t_structure as st;
+
+use crate::analyze::{Access, Dae};
+use crate::flat::FlatModel;
+
+/// What [`reduce`] eliminated: variable and its expression over the remaining unknowns, in
+/// evaluation order.
+#[derive(Clone, Debug, Default)]
+pub struct Eliminated {
+    /// `(variable, expression)` pairs.
+    pub solved: Vec<(SymId, ExprId)>,
+}
+
+/// Solves `residual = 0` for `s` if it is linear in `s` with a coefficient free of `unknown`
+/// symbols; returns the expression.
+fn solve_linear(
+    m: &mut FlatModel,
+    residual: ExprId,
+    s: SymId,
+    unknown: &dyn Fn(SymId) -> bool,
+) -> Option<ExprId> {
+    let d = m.arena.diff(residual, s).ok()?;
+    if m.arena.as_const(d) == Some(0.0) {
+        return None;
+    }
+    let mut used = Vec::new();
+    m.arena.symbols(d, &mut used);
+    if used.iter().any(|&u| unknown(u)) {
+        return None;
+    }
+    let zero = m.arena.zero();
+    let rest = m.arena.substitute(residual, |x| (x == s).then_some(zero));
+    let neg = m.arena.neg(rest);
+    Some(m.arena.div(neg, d))
+}
+
+/// Reduces `dae` (see the module documentation). Returns the reduced DAE and the eliminations.
+pub fn reduce(m: &mut FlatModel, dae: &Dae) -> (Dae, Eliminated) {
+    let n = dae.columns.len();
+    let mut residual: Vec<ExprId> = dae.equations.iter().map(|e| e.residual).collect();
+    let mut keep_row = vec![true; dae.equations.len()];
+    let mut keep_col = vec![true; n];
+    let mut map: FxHashMap<SymId, ExprId> = FxHashMap::default();
+    let mut solved = Vec::new();
+    let unknown_syms: FxHashSet<SymId> = dae.access.keys().copied().collect();
+    let eliminable =
+        |c: usize, m: &FlatModel| !dae.differential[c] && !m.sym(dae.columns[c]).attrs.fixed;
+
+    let substitute = |m: &mut FlatModel, e: ExprId, map: &FxHashMap<SymId, ExprId>| {
+        if map.is_empty() {
+            e
+        } else {
+            m.arena.substitute(e, |s| map.get(&s).copied())
+        }
+    };
+
+    for (rows, cols) in &dae.blocks {
+        let has_state = cols.iter().any(|&c| dae.differential[c as usize]);
+        if has_state {
+            continue;
+        }
+        for &r in rows {
+            residual[r as usize] = substitute(m, residual[r as usize], &map);
+        }
+        if rows.len() == 1 {
+            let (r, c) = (rows[0] as usize, cols[0] as usize);
+            if !eliminable(c, m) {
+                continue;
+            }
+            let s = dae.columns[c];
+            let is_unknown = |u: SymId| unknown_syms.contains(&u) && !map.contains_key(&u);
+            if let Some(e) = solve_linear(m, residual[r], s, &is_unknown) {
+                map.insert(s, e);
+                solved.push((s, e));
+                keep_row[r] = false;
+                keep_col[c] = false;
+            }
+            continue;
+        }
+        // Tear the algebraic block.
+        let syms: Vec<SymId> = cols.iter().map(|&c| dae.columns[c as usize]).collect();
+        let mut lists = Vec::with_capacity(rows.len());
+        for &r in rows {
+            let res = residual[r as usize];
+            let mut used = Vec::new();
+            m.arena.symbols(res, &mut used);
+            let mut l = Vec::new();
+            for (j, &sym) in syms.iter().enumerate() {
+                if !used.contains(&sym) {
+                    continue;
+                }
+                let solvable = eliminable(cols[j] as usize, m)
+                    && m.arena.diff(res, sym).is_ok_and(|d| {
+                        let mut du = Vec::new();
+                        m.arena.symbols(d, &mut du);
+                        m.arena.as_const(d) != Some(0.0)
+                            && !du
+                                .iter()
+                                .any(|u| unknown_syms.contains(u) && !map.contains_key(u))
+                    });
+                l.push((st::VarId(j as u32), solvable));
+            }
+            lists.push(l);
+        }
+        let Ok(inc) = st::Incidence::from_flagged_lists(cols.len(), &lists) else {
+            continue;
+        };
+        let eqs: Vec<st::EqId> = (0..rows.len() as u32).map(st::EqId).collect();
+        let vars: Vec<st::VarId> = (0..cols.len() as u32).map(st::VarId).collect();
+        let Ok(t) = st::tear(&inc, &eqs, &vars) else {
+            continue;
+        };
+        for (e, v) in t.assignments {
+            let (r, c) = (rows[e.idx()] as usize, cols[v.idx()] as usize);
+            let s = dae.columns[c];
+            let res = substitute(m, residual[r], &map);
+            let is_unknown =
+                |u: SymId| unknown_syms.contains(&u) && !map.contains_key(&u) && u != s;
+            if let Some(expr) = solve_linear(m, res, s, &|u| is_unknown(u)) {
+                map.insert(s, expr);
+                solved.push((s, expr));
+                keep_row[r] = false;
+                keep_col[c] = false;
+            }
+        }
+    }
+    // Final residuals over the remaining unknowns.
+    let roots: Vec<ExprId> = (0..residual.len())
+        .filter(|&r| keep_row[r])
+        .map(|r| residual[r])
+        .collect();
+    let new_res = if map.is_empty() {
+        roots
+    } else {
+        m.arena
+            .substitute_many(&roots, &mut |s| map.get(&s).copied())
+    };
+    let mut equations = Vec::with_capacity(new_res.len());
+    let mut k = 0;
+    for (r, eq) in dae.equations.iter().enumerate() {
+        if keep_row[r] {
+            let mut e = eq.clone();
+            e.residual = new_res[k];
+            k += 1;
+            equations.push(e);
+        }
+    }
+    let mut new_col = vec![u32::MAX; n];
+    let mut columns = Vec::new();
+    let mut differential = Vec::new();
+    for c in 0..n {
+        if keep_col[c] {
+            new_col[c] = columns.len() as u32;
+            columns.push(dae.columns[c]);
+            differential.push(dae.differential[c]);
+        }
+    }
+    let mut access = FxHashMap::default();
+    for (&s, &a) in &dae.access {
+        let mapped = match a {
+            Access::Y(c) if keep_col[c as usize] => Some(Access::Y(new_col[c as usize])),
+            Access::Yp(c) if keep_col[c as usize] => Some(Access::Yp(new_col[c as usize])),
+            _ => None,
+        };
+        if let Some(a) = mapped {
+            access.insert(s, a);
+        }
+    }
+    let reduced = Dae {
+        equations,
+        columns,
+        differential,
+        access,
+        block_sizes: Vec::new(),
+        blocks: Vec::new(),
+        differentiated: dae.differentiated.clone(),
+        dummies: dae.dummies.clone(),
+    };
+    (reduced, Eliminated { solved })
+}
