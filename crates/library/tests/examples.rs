@@ -105,9 +105,16 @@ fn examples_use_registered_components_correctly() {
             let inst = text[..open].trim_end().trim_end_matches(':').trim_end();
             let inst = inst.trim_end_matches('"');
             let inst = &inst[inst.rfind('"').unwrap() + 1..];
-            let c = reg
-                .get(&ty)
-                .unwrap_or_else(|| panic!("{name}: unknown type {ty}"));
+            let Some(c) = reg.get(&ty) else {
+                // A user-defined type must be declared in the file's `types:`; the compiler
+                // checks its use (tests/examples.rs at the workspace level compiles every example).
+                assert!(
+                    text.contains("types:") && text.contains(&format!("\"{ty}\": (")),
+                    "{name}: unknown type {ty}"
+                );
+                at = open + body.len();
+                continue;
+            };
             let d = c.decl();
             for (field, check) in [("params: {", 0), ("start: {", 1)] {
                 if let Some(k) = body.find(field) {
