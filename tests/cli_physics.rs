@@ -7,14 +7,22 @@ use t2t_integration_tests::{model, read_csv, t2t, temp_dir};
 fn run_example(name: &str, extra: &[&str]) -> (Vec<String>, Vec<Vec<f64>>) {
     let out = temp_dir(name);
     let path = model(&format!("examples/{name}"));
-    let mut args: Vec<String> = vec!["run".into(), path.display().to_string(), "--out".into(), out.display().to_string()];
+    let mut args: Vec<String> = vec![
+        "run".into(),
+        path.display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
     args.extend(extra.iter().map(|s| s.to_string()));
     t2t(&out, &args).expect_code(0);
     read_csv(&out.join("results.csv"))
 }
 
 fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
-    let k = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    let k = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
     rows.iter().map(|r| r[k]).collect()
 }
 
@@ -27,7 +35,10 @@ fn rc_charging_matches_the_exponential() {
     for (ti, vi) in t.iter().zip(&v) {
         let exact = 10.0 * (1.0 - (-ti / 1e-3).exp());
         if *ti >= 1e-4 {
-            assert!(((vi - exact) / exact).abs() < 1e-6, "t = {ti}: {vi} vs {exact}");
+            assert!(
+                ((vi - exact) / exact).abs() < 1e-6,
+                "t = {ti}: {vi} vs {exact}"
+            );
             checked += 1;
         }
     }
@@ -41,14 +52,32 @@ fn undamped_oscillator_conserves_energy_over_twenty_periods() {
     let stop = format!("{periods}");
     let (h, rows) = run_example(
         "mass_spring_damper.ron",
-        &["--set", "d=0", "--stop-time", &stop, "--rtol", "1e-10", "--atol", "1e-12", "--output-interval", "1e-3"],
+        &[
+            "--set",
+            "d=0",
+            "--stop-time",
+            &stop,
+            "--rtol",
+            "1e-10",
+            "--atol",
+            "1e-12",
+            "--output-interval",
+            "1e-3",
+        ],
     );
     let (w, phi) = (column(&h, &rows, "J1.w"), column(&h, &rows, "S1.phi_rel"));
     let (j, c) = (1.0, 100.0);
-    let energy: Vec<f64> = w.iter().zip(&phi).map(|(w, p)| 0.5 * j * w * w + 0.5 * c * p * p).collect();
+    let energy: Vec<f64> = w
+        .iter()
+        .zip(&phi)
+        .map(|(w, p)| 0.5 * j * w * w + 0.5 * c * p * p)
+        .collect();
     let e0 = 0.5 * c * 0.1 * 0.1;
     assert!((energy[0] - e0).abs() < 1e-12);
-    let drift = energy.iter().map(|e| ((e - e0) / e0).abs()).fold(0.0, f64::max);
+    let drift = energy
+        .iter()
+        .map(|e| ((e - e0) / e0).abs())
+        .fold(0.0, f64::max);
     assert!(drift < 1e-6, "energy drift {drift:e}");
     let t = column(&h, &rows, "time");
     assert!((t[t.len() - 1] - periods).abs() < 1e-9);
@@ -56,16 +85,30 @@ fn undamped_oscillator_conserves_energy_over_twenty_periods() {
 
 #[test]
 fn heat_capacitors_reach_the_energy_conserving_mean() {
-    let (h, rows) = run_example("heat_capacitors.ron", &["--stop-time", "5000", "--rtol", "1e-10", "--atol", "1e-10"]);
+    let (h, rows) = run_example(
+        "heat_capacitors.ron",
+        &["--stop-time", "5000", "--rtol", "1e-10", "--atol", "1e-10"],
+    );
     let (t1, t2) = (column(&h, &rows, "M1.T"), column(&h, &rows, "M2.T"));
     // Energy conservation: (C1 T1 + C2 T2)/(C1 + C2) = (1000*400 + 2000*300)/3000 K.
     let mean = (1000.0 * 400.0 + 2000.0 * 300.0) / 3000.0;
     let last = t1.len() - 1;
-    assert!(((t1[last] - mean) / mean).abs() < 1e-8, "{} vs {mean}", t1[last]);
-    assert!(((t2[last] - mean) / mean).abs() < 1e-8, "{} vs {mean}", t2[last]);
+    assert!(
+        ((t1[last] - mean) / mean).abs() < 1e-8,
+        "{} vs {mean}",
+        t1[last]
+    );
+    assert!(
+        ((t2[last] - mean) / mean).abs() < 1e-8,
+        "{} vs {mean}",
+        t2[last]
+    );
     for i in 0..t1.len() {
         let e = 1000.0 * t1[i] + 2000.0 * t2[i];
-        assert!((e - 3000.0 * mean).abs() < 1e-8 * 3000.0 * mean, "energy at row {i}");
+        assert!(
+            (e - 3000.0 * mean).abs() < 1e-8 * 3000.0 * mean,
+            "energy at row {i}"
+        );
     }
 }
 
@@ -77,7 +120,10 @@ fn choked_isothermal_blowdown_decays_exponentially() {
     // isothermal tank: dp/dt = -(R T / V) K p, so p = p0 exp(-t/tau), tau = V / (R T K).
     let (cd, a, gamma, r, temp, v, p0, pb): (f64, f64, f64, f64, f64, f64, f64, f64) =
         (1.0, 1e-4, 1.4, 287.05, 300.0, 0.05, 5e5, 1e5);
-    let k = cd * a * (gamma / (r * temp)).sqrt() * (2.0 / (gamma + 1.0)).powf((gamma + 1.0) / (2.0 * (gamma - 1.0)));
+    let k = cd
+        * a
+        * (gamma / (r * temp)).sqrt()
+        * (2.0 / (gamma + 1.0)).powf((gamma + 1.0) / (2.0 * (gamma - 1.0)));
     let tau = v / (r * temp * k);
     let pr_crit = (2.0 / (gamma + 1.0)).powf(gamma / (gamma - 1.0));
     let mut checked = 0;
@@ -85,7 +131,10 @@ fn choked_isothermal_blowdown_decays_exponentially() {
         // Choked while p > pb / pr_crit; stay clear of the regularized transition by 2 %.
         if *pi > 1.02 * pb / pr_crit {
             let exact = p0 * (-ti / tau).exp();
-            assert!(((pi - exact) / exact).abs() < 1e-5, "t = {ti}: {pi} vs {exact}");
+            assert!(
+                ((pi - exact) / exact).abs() < 1e-5,
+                "t = {ti}: {pi} vs {exact}"
+            );
             checked += 1;
         }
     }

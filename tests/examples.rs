@@ -3,6 +3,9 @@
 //! elimination are the ones derived by hand below from the component equations
 //! (`t2t info TYPE` lists them).
 
+// Index loops here mirror the matrix notation J[i][j] of the check.
+#![allow(clippy::needless_range_loop)]
+
 use std::path::{Path, PathBuf};
 
 fn examples_dir() -> PathBuf {
@@ -68,12 +71,18 @@ fn jacobian_error(c: &t2t::CompiledModel, seed: u64) -> f64 {
                 // (round-off, or a regularization sharper than the step), which is not held
                 // against the exact Jacobian. A wrong entry differs consistently at both steps.
                 let fd = (16.0 * fd2[i] - fd1[i]) / 15.0;
-                let uncertainty = (fd1[i] - fd2[i]).abs() + 100.0 * f64::EPSILON * terms[i] / (h / 4.0);
-                let exact = (c.col_ptr[j]..c.col_ptr[j + 1]).find(|&k| c.row_idx[k] == i).map_or(0.0, |k| jac[k]);
+                let uncertainty =
+                    (fd1[i] - fd2[i]).abs() + 100.0 * f64::EPSILON * terms[i] / (h / 4.0);
+                let exact = (c.col_ptr[j]..c.col_ptr[j + 1])
+                    .find(|&k| c.row_idx[k] == i)
+                    .map_or(0.0, |k| jac[k]);
                 let scale = exact.abs().max(fd.abs()).max(1e-12);
                 let e = ((fd - exact).abs() - uncertainty).max(0.0) / scale;
                 if e > 1e-6 && std::env::var("JACDBG").is_ok() {
-                    eprintln!("row {i} ({}) col {j} ({}): exact {exact} fd {fd} +- {uncertainty}", c.row_origin[i].text, c.names[j]);
+                    eprintln!(
+                        "row {i} ({}) col {j} ({}): exact {exact} fd {fd} +- {uncertainty}",
+                        c.row_origin[i].text, c.names[j]
+                    );
                 }
                 worst = worst.max(e);
             }

@@ -234,10 +234,10 @@ fn solve_init(
         (0..m.init_origin.len()).map(Cond::InitEq).collect()
     };
     let mut demoted = Vec::new();
-    for c in 0..n {
+    for (c, &guess) in y_guess.iter().enumerate().take(n) {
         if plain {
             if m.differential[c] {
-                conds.push(Cond::Start(c, y_guess[c]));
+                conds.push(Cond::Start(c, guess));
             }
         } else if m.differential[c] && in_steady(&m.names[c]) {
             conds.push(Cond::Steady(c));
