@@ -169,17 +169,25 @@ pub fn generate(
     let mut y_entries: Vec<(usize, usize, ExprId)> = Vec::new();
     let mut yp_entries: Vec<(usize, usize, ExprId)> = Vec::new();
     let mut syms = Vec::new();
+    let mut wrt: Vec<SymId> = Vec::new();
+    let mut acc: Vec<Access> = Vec::new();
     for (i, &r) in residuals.iter().enumerate() {
         syms.clear();
         flat.arena.symbols(r, &mut syms);
+        wrt.clear();
+        acc.clear();
         for &s in &syms {
-            let Some(&a) = dae.access.get(&s) else {
-                continue;
-            };
-            let d = flat
-                .arena
-                .diff(r, s)
-                .map_err(|e| CompileError::Internal(e.to_string()))?;
+            if let Some(&a) = dae.access.get(&s) {
+                wrt.push(s);
+                acc.push(a);
+            }
+        }
+        // All partials of the row at once (same expressions as `diff` per symbol, one traversal).
+        let partials = flat
+            .arena
+            .gradient(r, &wrt)
+            .map_err(|e| CompileError::Internal(e.to_string()))?;
+        for (&a, d) in acc.iter().zip(partials) {
             if flat.arena.as_const(d) == Some(0.0) {
                 continue;
             }

@@ -18,6 +18,12 @@ pub enum DiffError {
     },
 }
 
+/// The derivative of node `n` computed so far; nodes left out (they do not depend on the
+/// differentiation variable) have derivative zero.
+fn get(d: &FxHashMap<ExprId, ExprId>, n: ExprId, zero: ExprId) -> ExprId {
+    d.get(&n).copied().unwrap_or(zero)
+}
+
 impl Arena {
     /// The partial derivative `∂e/∂wrt` (every other symbol and time held constant).
     ///
@@ -30,6 +36,57 @@ impl Arena {
         let zero = self.zero();
         let one = self.one();
         self.derivative(e, &mut |s| if s == wrt { one } else { zero }, zero)
+    }
+
+    /// The partials `∂e/∂w` for every `w` in `wrt`: the same expressions (and the same arena
+    /// contents) as `wrt.iter().map(|&w| self.diff(e, w))`, from one traversal of `e`, each partial
+    /// visiting only the nodes that depend on its symbol (the others differentiate to zero).
+    ///
+    /// # Errors
+    /// As [`Arena::diff`], at the first symbol (in `wrt` order) whose partial fails.
+    pub fn gradient(&mut self, e: ExprId, wrt: &[SymId]) -> Result<Vec<ExprId>, DiffError> {
+        let order = self.reachable(&[e]);
+        let zero = self.zero();
+        let one = self.one();
+        let mut out = Vec::with_capacity(wrt.len());
+        let mut deps = vec![0u64; order.len()];
+        for chunk in wrt.chunks(64) {
+            // Bit j of deps[i]: node order[i] depends on chunk[j]. Children precede parents in
+            // `order` (ascending ids), and `order` is sorted, so a child's index is a binary search.
+            for i in 0..order.len() {
+                let mut m = 0u64;
+                match self.node(order[i]) {
+                    Node::Sym(s) => {
+                        for (j, &w) in chunk.iter().enumerate() {
+                            if w == s {
+                                m |= 1 << j;
+                            }
+                        }
+                    }
+                    node => {
+                        for c in node.children(self) {
+                            if let Ok(k) = order.binary_search(&c) {
+                                m |= deps[k];
+                            }
+                        }
+                    }
+                }
+                deps[i] = m;
+            }
+            for (j, &w) in chunk.iter().enumerate() {
+                let bit = 1u64 << j;
+                let mut d: FxHashMap<ExprId, ExprId> = FxHashMap::default();
+                let mut seed = |s: SymId| if s == w { one } else { zero };
+                for (i, &n) in order.iter().enumerate() {
+                    if deps[i] & bit != 0 {
+                        let dn = self.derivative_of_node(n, &d, &mut seed, zero, zero)?;
+                        d.insert(n, dn);
+                    }
+                }
+                out.push(get(&d, e, zero));
+            }
+        }
+        Ok(out)
     }
 
     /// The total time derivative `de/dt`, where `der(s)` returns the expression for the time
@@ -83,7 +140,7 @@ impl Arena {
             Node::Time => dtime,
             Node::Rel { .. } => zero,
             Node::Unary(op, a) => {
-                let da = d[&a];
+                let da = get(d, a, zero);
                 if da == zero {
                     return Ok(zero);
                 }
@@ -126,7 +183,7 @@ impl Arena {
                 self.mul(f1, da)
             }
             Node::Binary(op, a, b) => {
-                let (da, db) = (d[&a], d[&b]);
+                let (da, db) = (get(d, a, zero), get(d, b, zero));
                 if da == zero && db == zero {
                     return Ok(zero);
                 }
@@ -168,7 +225,7 @@ impl Arena {
                 }
             }
             Node::If(c, a, b) => {
-                let (da, db) = (d[&a], d[&b]);
+                let (da, db) = (get(d, a, zero), get(d, b, zero));
                 self.if_then_else(c, da, db)
             }
             Node::Call { func, .. } => {
@@ -176,7 +233,7 @@ impl Arena {
                 let f = self.func(func).clone();
                 let mut terms = Vec::new();
                 for (i, &arg) in args.iter().enumerate() {
-                    let darg = d[&arg];
+                    let darg = get(d, arg, zero);
                     if darg == zero {
                         continue;
                     }
@@ -244,6 +301,45 @@ mod tests {
         let fu = ar.eval(e, &mut |s| up[s.0 as usize], 0.0);
         let fdn = ar.eval(e, &mut |s| dn[s.0 as usize], 0.0);
         (fu - fdn) / (2.0 * h)
+    }
+
+    /// `gradient` gives the same expression ids, and leaves the same arena, as `diff` per symbol.
+    #[test]
+    fn gradient_is_diff_per_symbol() {
+        let build = |ar: &mut Arena| {
+            let x = ar.sym(SymId(0));
+            let y = ar.sym(SymId(1));
+            let z = ar.sym(SymId(2));
+            let xy = ar.mul(x, y);
+            let s = ar.unary(Unary::Sin, xy);
+            let m = ar.binary(Binary::Max, s, z);
+            let c = ar.relation(RelOp::Gt, x, z, false);
+            let i = ar.if_then_else(c, m, y);
+            let p = ar.pow(i, x);
+            ar.add(p, z)
+        };
+        let wrt = [SymId(2), SymId(0), SymId(3), SymId(1)];
+        let mut a1 = Arena::new();
+        let e1 = build(&mut a1);
+        let per: Vec<ExprId> = wrt.iter().map(|&w| a1.diff(e1, w).unwrap()).collect();
+        let mut a2 = Arena::new();
+        let e2 = build(&mut a2);
+        let grad = a2.gradient(e2, &wrt).unwrap();
+        assert_eq!(per, grad);
+        assert_eq!(a1.len(), a2.len());
+        // More than 64 symbols (several chunks).
+        let mut a3 = Arena::new();
+        let terms: Vec<ExprId> = (0..70)
+            .map(|k| {
+                let v = a3.sym(SymId(k));
+                a3.mul(v, v)
+            })
+            .collect();
+        let e3 = a3.sum(terms);
+        let wrt3: Vec<SymId> = (0..70).map(SymId).collect();
+        let g3 = a3.gradient(e3, &wrt3).unwrap();
+        let d3: Vec<ExprId> = wrt3.iter().map(|&w| a3.diff(e3, w).unwrap()).collect();
+        assert_eq!(g3, d3);
     }
 
     #[test]
