@@ -417,11 +417,12 @@ fn child(model: &str, n: usize, split: bool) -> Result<(), String> {
     let _ = write!(
         line,
         " compile_s={compile_s:.3} cpu_s={cpu_total_s:.3} peak_mib={:.0} ron_mib={:.1} components={} flat_equations={} \
-         jacobian_nnz={}",
+         solver_unknowns={} jacobian_nnz={}",
         peak_mib(),
         text.len() as f64 / (1024.0 * 1024.0),
         stats.components,
         stats.flat_equations,
+        stats.solver_unknowns,
         stats.jacobian_nnz
     );
     std::mem::forget(loaded);
