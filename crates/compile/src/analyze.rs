@@ -207,9 +207,21 @@ pub fn analyze(
     let mut diff_error: Option<CompileError> = None;
     let pant = st::pantelides_with(&inc, &der_of, &st::PantelidesOptions::default(), |req| {
         // New variables: derivatives of existing ones.
+        // Variables Pantelides created since the last call: map each to its base through the
+        // inverse of the derivative table (one pass, not a search per new variable).
+        let mut base_of_new: FxHashMap<usize, usize> = FxHashMap::default();
+        if var_sym.len() < req.der_of.len() {
+            for (u, d) in req.der_of.iter().enumerate() {
+                if let Some(d) = d {
+                    if d.idx() >= var_sym.len() {
+                        base_of_new.insert(d.idx(), u);
+                    }
+                }
+            }
+        }
         while var_sym.len() < req.der_of.len() {
             let v = var_sym.len();
-            let base = (0..v).find(|&u| req.der_of[u] == Some(st::VarId(v as u32)));
+            let base = base_of_new.get(&v).copied();
             let s = match base {
                 Some(u) => m.der_sym(var_sym[u]),
                 None => m.add_sym(

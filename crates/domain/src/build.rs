@@ -486,7 +486,7 @@ impl<'a> Builder<'a> {
             error,
             tag,
         };
-        let eq = parse::parse_equation(text).map_err(wrap)?;
+        let eq = parse_cached(text).map_err(wrap)?;
         let mut arena = std::mem::take(self.sink.arena());
         let lhs = parse::lower(&mut arena, &eq.lhs, self);
         let rhs = lhs.and_then(|l| parse::lower(&mut arena, &eq.rhs, self).map(|r| (l, r)));
@@ -530,6 +530,28 @@ impl<'a> Builder<'a> {
             None => format!("unknown {what} `{name}`"),
         }
     }
+}
+
+/// Parses an equation, reusing the syntax tree of a text seen before on this thread: a model
+/// with 1e5 instances of one component type parses each of its equations once, not 1e5 times.
+fn parse_cached(text: &str) -> Result<std::rc::Rc<parse::EquationAst>, ParseError> {
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    thread_local! {
+        static CACHE: RefCell<HashMap<String, Rc<parse::EquationAst>>> = RefCell::new(HashMap::new());
+    }
+    CACHE.with(|c| {
+        if let Some(ast) = c.borrow().get(text) {
+            return Ok(ast.clone());
+        }
+        let ast = Rc::new(parse::parse_equation(text)?);
+        let mut cache = c.borrow_mut();
+        if cache.len() > 100_000 {
+            cache.clear();
+        }
+        cache.insert(text.to_string(), ast.clone());
+        Ok(ast)
+    })
 }
 
 /// Name resolution while the builder's arena is temporarily moved out (see
