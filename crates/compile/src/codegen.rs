@@ -364,6 +364,30 @@ pub fn generate(
     })
 }
 
+/// Runs `prog` over the banks `(y, y', params)`.
+#[allow(clippy::too_many_arguments)]
+fn run(
+    prog: &Program,
+    ws: &mut Workspace,
+    params: &[f64],
+    t: f64,
+    y: &[f64],
+    yp: &[f64],
+    relations: Option<&[bool]>,
+    out: &mut [f64],
+) {
+    let banks: [&[f64]; 3] = [y, yp, params];
+    prog.eval(
+        ws,
+        &EvalContext {
+            banks: &banks,
+            time: t,
+            relations,
+        },
+        out,
+    );
+}
+
 /// Evaluation workspaces of a [`CompiledModel`], one per evaluating thread.
 #[derive(Clone, Debug)]
 pub struct Workspaces {
@@ -405,14 +429,14 @@ impl CompiledModel {
         rel: Option<&[bool]>,
         out: &mut [f64],
     ) {
-        let banks: [&[f64]; 3] = [y, yp, &self.params];
-        self.residual.eval(
+        run(
+            &self.residual,
             &mut ws.residual,
-            &EvalContext {
-                banks: &banks,
-                time: t,
-                relations: rel,
-            },
+            &self.params,
+            t,
+            y,
+            yp,
+            rel,
             out,
         );
     }
@@ -429,14 +453,14 @@ impl CompiledModel {
         cj: f64,
         values: &mut [f64],
     ) {
-        let banks: [&[f64]; 3] = [y, yp, &self.params];
-        self.jacobian.eval(
+        run(
+            &self.jacobian,
             &mut ws.jacobian,
-            &EvalContext {
-                banks: &banks,
-                time: t,
-                relations: rel,
-            },
+            &self.params,
+            t,
+            y,
+            yp,
+            rel,
             &mut ws.jac_out,
         );
         values.fill(0.0);
@@ -460,14 +484,14 @@ impl CompiledModel {
         rel: Option<&[bool]>,
         out: &mut [f64],
     ) {
-        let banks: [&[f64]; 3] = [y, yp, &self.params];
-        self.jacobian.eval(
+        run(
+            &self.jacobian,
             &mut ws.jacobian,
-            &EvalContext {
-                banks: &banks,
-                time: t,
-                relations: rel,
-            },
+            &self.params,
+            t,
+            y,
+            yp,
+            rel,
             out,
         );
     }
@@ -488,14 +512,14 @@ impl CompiledModel {
         rel: Option<&[bool]>,
         out: &mut [f64],
     ) {
-        let banks: [&[f64]; 3] = [y, yp, &self.params];
-        self.init_residual.eval(
+        run(
+            &self.init_residual,
             &mut ws.init_residual,
-            &EvalContext {
-                banks: &banks,
-                time: t,
-                relations: rel,
-            },
+            &self.params,
+            t,
+            y,
+            yp,
+            rel,
             out,
         );
     }
@@ -511,14 +535,14 @@ impl CompiledModel {
         rel: Option<&[bool]>,
         out: &mut [f64],
     ) {
-        let banks: [&[f64]; 3] = [y, yp, &self.params];
-        self.init_jacobian.eval(
+        run(
+            &self.init_jacobian,
             &mut ws.init_jacobian,
-            &EvalContext {
-                banks: &banks,
-                time: t,
-                relations: rel,
-            },
+            &self.params,
+            t,
+            y,
+            yp,
+            rel,
             out,
         );
     }
@@ -532,14 +556,14 @@ impl CompiledModel {
         yp: &[f64],
         out: &mut [f64],
     ) {
-        let banks: [&[f64]; 3] = [y, yp, &self.params];
-        self.indicators.eval(
+        run(
+            &self.indicators,
             &mut ws.indicators,
-            &EvalContext {
-                banks: &banks,
-                time: t,
-                relations: None,
-            },
+            &self.params,
+            t,
+            y,
+            yp,
+            None,
             out,
         );
     }
@@ -554,14 +578,14 @@ impl CompiledModel {
         rel: Option<&[bool]>,
         out: &mut [f64],
     ) {
-        let banks: [&[f64]; 3] = [y, yp, &self.params];
-        self.outputs.eval(
+        run(
+            &self.outputs,
             &mut ws.outputs,
-            &EvalContext {
-                banks: &banks,
-                time: t,
-                relations: rel,
-            },
+            &self.params,
+            t,
+            y,
+            yp,
+            rel,
             out,
         );
     }
