@@ -5,8 +5,11 @@
 //!   tolerances and Jacobians (see `docs/performance.md`).
 //! - `compile`: compile time and peak memory of generated models with 1e3..1e5 nodes
 //!   (see `docs/performance.md`).
+//! - `library`: load + compile + 2 h simulation of a 10-exchanger PAO/fuel thermo-fluid network
+//!   (see `docs/performance.md`).
 
 mod compile;
+mod library;
 mod solver;
 
 use clap::{Parser, Subcommand};
@@ -27,6 +30,8 @@ enum Command {
     /// Compile time and peak memory of large generated models (thermal chains and grids, gas
     /// plenum chains).
     Compile(compile::CompileArgs),
+    /// Thermo-fluid library network: 10-exchanger PAO/fuel TMS, 2 h simulated.
+    Library(library::LibraryArgs),
 }
 
 fn main() {
@@ -34,6 +39,7 @@ fn main() {
     let result = match cli.command {
         Command::Solver(args) => solver::run(&args),
         Command::Compile(args) => compile::run(&args),
+        Command::Library(args) => library::run(&args),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
