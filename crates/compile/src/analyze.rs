@@ -358,7 +358,12 @@ pub fn analyze(
         if let Some(u) = pant.anti_der[v] {
             let u = u.idx();
             if is_state[u] && !is_dummy[v] {
-                let cu = col_of_var[u].expect("state has a column");
+                let Some(cu) = col_of_var[u] else {
+                    return Err(CompileError::Internal(format!(
+                        "state `{}` has no column",
+                        m.name_of(var_sym[u])
+                    )));
+                };
                 if is_state[v] {
                     // link row: y'[u] - y[v] = 0
                     let dsym = m.arena.sym(var_sym[v]);
