@@ -476,18 +476,7 @@ fn solve_init(
         residual_tol: 1e-6,
         ..NewtonOptions::default()
     };
-    // The step test weighs each unknown by its magnitude at the start of a solve; unknowns that
-    // start far from their size (derivatives guessed as 0) can stall it at round-off, so a failed
-    // solve is restarted once from where it stopped, with weights taken there.
-    let first = solve_nonlinear(&mut sys, &mut z, &opts);
-    let result = match first {
-        Err(t2t_solve::SolverError::NonlinearSolveFailed { .. })
-            if z.iter().all(|v| v.is_finite()) =>
-        {
-            solve_nonlinear(&mut sys, &mut z, &opts)
-        }
-        other => other,
-    };
+    let result = solve_nonlinear(&mut sys, &mut z, &opts);
     result.map_err(|e| {
         let detail = match &e {
             t2t_solve::SolverError::SingularMatrix { row: Some(r), .. } if *r < n => {

@@ -330,7 +330,10 @@ pub fn steady_state<P: DaeProblem>(
         zeros: vec![0.0; n],
         pattern,
     };
-    damped_newton(&mut a, y, &w, opts, t, &mut lin, &mut jac)
+    let first = damped_newton(&mut a, y, &w, opts, t, &mut lin, &mut jac);
+    retry_from_last_iterate(first, y, &nominal, opts, |z, w| {
+        damped_newton(&mut a, z, w, opts, t, &mut lin, &mut jac)
+    })
 }
 
 /// Solves a general nonlinear system G(x) = 0 (initial guess in `x`, solution on return).
@@ -353,5 +356,29 @@ pub fn solve_nonlinear<S: NonlinearSystem>(
     let w = weights(x, &nominal, opts);
     let mut jac = vec![0.0; pattern.nnz()];
     let mut a = GeneralAdapter { sys, pattern };
-    damped_newton(&mut a, x, &w, opts, f64::NAN, &mut lin, &mut jac)
+    let first = damped_newton(&mut a, x, &w, opts, f64::NAN, &mut lin, &mut jac);
+    retry_from_last_iterate(first, x, &nominal, opts, |z, w| {
+        damped_newton(&mut a, z, w, opts, f64::NAN, &mut lin, &mut jac)
+    })
+}
+
+/// The step test weighs every unknown by its magnitude at the start of a solve. An unknown that
+/// starts far below its final size (a derivative guessed as 0) then gets a weight that turns
+/// round-off into corrections the test never accepts, and the iteration stalls although the
+/// residual sits at round-off. One restart from where the first attempt stopped, with weights
+/// taken there, settles it; a real failure fails twice and reports the second attempt.
+fn retry_from_last_iterate(
+    first: Result<NewtonReport, SolverError>,
+    z: &mut [f64],
+    nominal: &[f64],
+    opts: &NewtonOptions,
+    mut again: impl FnMut(&mut [f64], &[f64]) -> Result<NewtonReport, SolverError>,
+) -> Result<NewtonReport, SolverError> {
+    match first {
+        Err(SolverError::NonlinearSolveFailed { .. }) if z.iter().all(|v| v.is_finite()) => {
+            let w = weights(z, nominal, opts);
+            again(z, &w)
+        }
+        other => other,
+    }
 }
