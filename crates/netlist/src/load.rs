@@ -552,10 +552,9 @@ fn missing_file_hint(target: &Path, virt: &[(PathBuf, String)]) -> Option<String
 /// Parses with our parser and double-checks with ron; returns the tree if our parser succeeded.
 /// A syntax error is reported with ron's message and position when ron also rejects the text.
 fn syntax_check(text: &str, id: FileId, diags: &mut Vec<Diagnostic>) -> Option<syntax::SVal> {
-    // Sequential on purpose: ron's tree built on a second thread lands in another malloc arena
-    // whose freed pages stay resident (peak RSS of a 1e5-node model +450 MiB).
     let ours = syntax::parse(text, id);
-    let theirs = ron::from_str::<ron::Value>(text).err();
+    // Validation only: `IgnoredAny` walks the same grammar as `ron::Value` without building a tree.
+    let theirs = ron::from_str::<serde::de::IgnoredAny>(text).err();
     let file = crate::span::SourceFile::new("", "", text);
     let ron_span = |e: &ron::error::SpannedError| {
         let s = file.offset_of(e.span.start.line, e.span.start.col);
