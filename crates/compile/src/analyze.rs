@@ -57,13 +57,13 @@ pub struct Dae {
 
 fn eq_ref(origin: &EqOrigin) -> EqRef {
     let anchor = match origin.tag {
-        Some(t) => Anchor::Equation(origin.component.clone(), t),
-        None if !origin.component.is_empty() => Anchor::Component(origin.component.clone()),
+        Some(t) => Anchor::Equation(origin.component.to_string(), t),
+        None if !origin.component.is_empty() => Anchor::Component(origin.component.to_string()),
         None => Anchor::None,
     };
     EqRef {
-        component: origin.component.clone(),
-        text: origin.text.clone(),
+        component: origin.component.to_string(),
+        text: origin.text.to_string(),
         anchor,
     }
 }
@@ -321,7 +321,7 @@ pub fn analyze(
         let order = pant.eq_order(st::EqId(e as u32));
         let origin = equations[orig.idx()].1.clone();
         if order > 0 && pant.eq_der[e].is_none() {
-            differentiated.push((origin.text.clone(), order));
+            differentiated.push((origin.text.to_string(), order));
         }
         rows.push(DaeEquation {
             residual,
@@ -378,12 +378,13 @@ pub fn analyze(
                     rows.push(DaeEquation {
                         residual: r,
                         origin: EqOrigin {
-                            component: String::new(),
+                            component: "".into(),
                             text: format!(
                                 "der({}) = {}",
                                 m.name_of(var_sym[u]),
                                 m.name_of(var_sym[v])
-                            ),
+                            )
+                            .into(),
                             tag: None,
                         },
                         differentiated: 0,

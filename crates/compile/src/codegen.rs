@@ -250,7 +250,7 @@ pub fn generate(
         };
         output_exprs.push(e);
         output_names.push(info.name.clone());
-        output_units.push(info.attrs.unit.clone());
+        output_units.push(info.attrs.unit.to_string());
     }
     let outputs = Program::compile(&flat.arena, &output_exprs, &mut |s| slot_of(s), &relations)
         .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;

@@ -110,8 +110,8 @@ fn push(m: &mut FlatModel, residual: ExprId, text: String) {
     m.equations.push(FlatEquation {
         residual,
         origin: EqOrigin {
-            component: String::new(),
-            text,
+            component: "".into(),
+            text: text.into(),
             tag: None,
         },
     });

@@ -189,8 +189,8 @@ impl Flattener {
         self.model.equations.push(FlatEquation {
             residual: de,
             origin: EqOrigin {
-                component: path.rsplit_once('.').map_or("", |x| x.0).to_string(),
-                text: format!("der({path}) = 0 (free parameter)"),
+                component: path.rsplit_once('.').map_or("", |x| x.0).into(),
+                text: format!("der({path}) = 0 (free parameter)").into(),
                 tag: None,
             },
         });

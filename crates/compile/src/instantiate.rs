@@ -379,8 +379,8 @@ fn add_initial_equations(
             Ok(r) => m.initial_equations.push(crate::flat::FlatEquation {
                 residual: r,
                 origin: t2t_domain::EqOrigin {
-                    component: prefix.trim_end_matches('.').to_string(),
-                    text: eq.text.clone(),
+                    component: prefix.trim_end_matches('.').into(),
+                    text: eq.text.as_str().into(),
                     tag: None,
                 },
             }),

@@ -19,8 +19,8 @@ use crate::decl::{ComponentDecl, ParamKind, StateSelect};
 /// Attributes of a variable.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VarAttrs {
-    /// SI unit.
-    pub unit: String,
+    /// SI unit (interned: every variable with this unit shares one allocation).
+    pub unit: Arc<str>,
     /// Start value (initial value for states, guess for algebraic unknowns).
     pub start: Option<f64>,
     /// Whether the start value is an initial equation (`x(t0) = start`).
@@ -33,22 +33,43 @@ pub struct VarAttrs {
     pub max: Option<f64>,
     /// State selection priority.
     pub state_select: StateSelect,
-    /// One-line meaning.
-    pub doc: String,
+    /// One-line meaning (interned).
+    pub doc: Arc<str>,
+}
+
+/// A shared copy of `s`: equal texts (units, docs, equation texts) are stored once per thread,
+/// so a model with 1e5 instances of a type does not hold 1e5 copies of each string.
+pub fn intern(s: &str) -> Arc<str> {
+    use std::cell::RefCell;
+    thread_local! {
+        static STRINGS: RefCell<HashMap<Box<str>, Arc<str>>> = RefCell::new(HashMap::new());
+    }
+    STRINGS.with(|t| {
+        if let Some(a) = t.borrow().get(s) {
+            return a.clone();
+        }
+        let a: Arc<str> = Arc::from(s);
+        let mut t = t.borrow_mut();
+        if t.len() > 1_000_000 {
+            t.clear();
+        }
+        t.insert(s.into(), a.clone());
+        a
+    })
 }
 
 impl VarAttrs {
     /// Attributes with a unit and nothing else.
     pub fn new(unit: &str) -> Self {
         Self {
-            unit: unit.into(),
+            unit: intern(unit),
             start: None,
             fixed: false,
             nominal: None,
             min: None,
             max: None,
             state_select: StateSelect::Default,
-            doc: String::new(),
+            doc: intern(""),
         }
     }
     /// Sets the start value (a guess).
@@ -80,7 +101,7 @@ impl VarAttrs {
     }
     /// Sets the documentation.
     pub fn doc(mut self, d: &str) -> Self {
-        self.doc = d.into();
+        self.doc = intern(d);
         self
     }
 }
@@ -121,9 +142,9 @@ pub enum ParamValue {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct EqOrigin {
     /// Instance path of the component, e.g. `engine1.hpc`.
-    pub component: String,
+    pub component: Arc<str>,
     /// The equation's text or a description.
-    pub text: String,
+    pub text: Arc<str>,
     /// A tag the compiler uses to find the source span (the index of the equation in a RON
     /// user-defined type), if any.
     pub tag: Option<u32>,
@@ -208,6 +229,7 @@ pub struct Builder<'a> {
     overrides: &'a VarOverrides,
     locals: HashMap<String, ExprId>,
     functions: HashMap<String, Arc<dyn ExternalFunction>>,
+    path_arc: Arc<str>,
 }
 
 fn kind_name(v: &ParamValue) -> &'static str {
@@ -238,6 +260,7 @@ impl<'a> Builder<'a> {
             overrides,
             locals: HashMap::new(),
             functions: HashMap::new(),
+            path_arc: Arc::from(path),
         }
     }
 
@@ -427,8 +450,8 @@ impl<'a> Builder<'a> {
     pub fn eq(&mut self, lhs: ExprId, rhs: ExprId, label: &str) {
         let r = self.arena().sub(lhs, rhs);
         let origin = EqOrigin {
-            component: self.path.to_string(),
-            text: label.to_string(),
+            component: self.path_arc.clone(),
+            text: intern(label),
             tag: None,
         };
         self.sink.equation(r, origin);
@@ -494,8 +517,8 @@ impl<'a> Builder<'a> {
         let (l, r) = rhs.map_err(wrap)?;
         let res = self.arena().sub(l, r);
         let origin = EqOrigin {
-            component: self.path.to_string(),
-            text: text.to_string(),
+            component: self.path_arc.clone(),
+            text: intern(text),
             tag,
         };
         if initial {

@@ -13,7 +13,7 @@ mod registry;
 mod text;
 
 pub use build::{
-    BuildError, Builder, Component, EqOrigin, ParamValue, Sink, VarAttrs, VarOverrides,
+    intern, BuildError, Builder, Component, EqOrigin, ParamValue, Sink, VarAttrs, VarOverrides,
 };
 pub use decl::{ComponentDecl, ParamDecl, ParamDefault, ParamKind, StateSelect, VarDoc};
 pub use port::{Domain, MediumSpec, PortDecl, PortVar, VarKind};

@@ -161,7 +161,7 @@ fn row_text(m: &CompiledModel, r: usize) -> String {
     let comp = if o.component.is_empty() {
         "connection"
     } else {
-        o.component.as_str()
+        &o.component
     };
     format!("`{}` ({comp})", o.text)
 }

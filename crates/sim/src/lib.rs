@@ -265,7 +265,7 @@ impl Compiled {
             let mut comps: Vec<&str> = rows
                 .iter()
                 .map(|&r| {
-                    let c = st.equations[r as usize].origin.component.as_str();
+                    let c = st.equations[r as usize].origin.component.as_ref();
                     if c.is_empty() {
                         "(connection)"
                     } else {
