@@ -9,7 +9,7 @@ use t2t_domain::{ComponentDecl, Domain, ParamDecl, PortDecl, VarAttrs};
 
 use crate::util::{component, invalid};
 
-fn gas_port(name: &str, doc: &str) -> PortDecl {
+pub(crate) fn gas_port(name: &str, doc: &str) -> PortDecl {
     PortDecl::fluid(name, Domain::Gas, "medium", doc)
 }
 
@@ -21,7 +21,7 @@ fn medium_param() -> ParamDecl {
     )
 }
 
-fn cp_param() -> ParamDecl {
+pub(crate) fn cp_param() -> ParamDecl {
     ParamDecl::real(
         "cp",
         "J/(kg.K)",
@@ -31,7 +31,7 @@ fn cp_param() -> ParamDecl {
     .positive()
 }
 
-fn r_param() -> ParamDecl {
+pub(crate) fn r_param() -> ParamDecl {
     ParamDecl::real("R", "J/(kg.K)", 287.05, "specific gas constant").positive()
 }
 

@@ -8,11 +8,8 @@ use t2t_media::flow::{orifice_function, OrificeGas};
 
 use super::liquid::junction_stream_eqs;
 use super::{let_text, smooth_upwind};
+use crate::fluid::{cp_param, gas_port, r_param};
 use crate::util::{component, invalid};
-
-fn gas_port(name: &str, doc: &str) -> PortDecl {
-    PortDecl::fluid(name, Domain::Gas, "medium", doc)
-}
 
 fn medium_param() -> ParamDecl {
     ParamDecl::text(
@@ -20,20 +17,6 @@ fn medium_param() -> ParamDecl {
         "Air",
         "medium name (labels the ports; properties are cp, R, gamma)",
     )
-}
-
-fn cp_param() -> ParamDecl {
-    ParamDecl::real(
-        "cp",
-        "J/(kg.K)",
-        1004.5,
-        "specific heat at constant pressure",
-    )
-    .positive()
-}
-
-fn r_param() -> ParamDecl {
-    ParamDecl::real("R", "J/(kg.K)", 287.05, "specific gas constant").positive()
 }
 
 fn gamma_param() -> ParamDecl {
