@@ -335,6 +335,13 @@ component!(
     }
 );
 
+const GAS_TEMPERATURE_SENSOR_EQS: &[&str] = &[
+    "y.u = inStream(port.h_outflow)/cp",
+    "port.m_flow = 0",
+    "port.h_outflow = inStream(port.h_outflow)",
+    "port.far_outflow = inStream(port.far_outflow)",
+];
+
 component!(
     /// Gas temperature at a port, as a signal.
     GasTemperatureSensor,
@@ -347,12 +354,19 @@ component!(
     .port(PortDecl::new("y", Domain::SignalOut, "temperature [K]"))
     .param(cp_param())
     .param(medium_param())
-    .equations(&["y.u = inStream(port.h_outflow)/cp", "port.m_flow = 0", "port.h_outflow = inStream(port.h_outflow)", "port.far_outflow = inStream(port.far_outflow)"]),
+    .equations(GAS_TEMPERATURE_SENSOR_EQS),
     build: |this, b| {
         b.text("medium")?;
-        b.eqs(&["y.u = inStream(port.h_outflow)/cp", "port.m_flow = 0", "port.h_outflow = inStream(port.h_outflow)", "port.far_outflow = inStream(port.far_outflow)"])
+        b.eqs(GAS_TEMPERATURE_SENSOR_EQS)
     }
 );
+
+const GAS_PRESSURE_SENSOR_EQS: &[&str] = &[
+    "y.u = port.p",
+    "port.m_flow = 0",
+    "port.h_outflow = inStream(port.h_outflow)",
+    "port.far_outflow = inStream(port.far_outflow)",
+];
 
 component!(
     /// Gas pressure at a port, as a signal.
@@ -365,10 +379,10 @@ component!(
     .port(gas_port("port", "sensed port (no flow)"))
     .port(PortDecl::new("y", Domain::SignalOut, "pressure [Pa]"))
     .param(medium_param())
-    .equations(&["y.u = port.p", "port.m_flow = 0", "port.h_outflow = inStream(port.h_outflow)", "port.far_outflow = inStream(port.far_outflow)"]),
+    .equations(GAS_PRESSURE_SENSOR_EQS),
     build: |this, b| {
         b.text("medium")?;
-        b.eqs(&["y.u = port.p", "port.m_flow = 0", "port.h_outflow = inStream(port.h_outflow)", "port.far_outflow = inStream(port.far_outflow)"])
+        b.eqs(GAS_PRESSURE_SENSOR_EQS)
     }
 );
 

@@ -53,6 +53,8 @@ fn totalizer_docs(d: ComponentDecl) -> ComponentDecl {
         ])
 }
 
+const LIQUID_BOUNDARY_P_T_EQS: &[&str] = &["port.p = p", "port.h_outflow = h_of(T)"];
+
 component!(
     /// A liquid reservoir at fixed pressure and temperature.
     LiquidBoundaryPT,
@@ -69,13 +71,15 @@ component!(
     .param(ParamDecl::real("p", "Pa", 101325.0, "pressure").positive())
     .param(ParamDecl::real("T", "K", 293.15, "temperature of liquid leaving the boundary").positive())
     .param(liquid_medium_param("PAO"))
-    .equations(&["port.p = p", "port.h_outflow = h_of(T)"])),
+    .equations(LIQUID_BOUNDARY_P_T_EQS)),
     build: |this, b| {
         liquid_medium(b, "medium", "")?;
-        b.eqs(&["port.p = p", "port.h_outflow = h_of(T)"])?;
+        b.eqs(LIQUID_BOUNDARY_P_T_EQS)?;
         totalizers(b, "h_of(T)")
     }
 );
+
+const LIQUID_PRESSURE_SOURCE_EQS: &[&str] = &["port.p = p_in.u", "port.h_outflow = h_of(T)"];
 
 component!(
     /// A liquid reservoir whose pressure follows a signal.
@@ -90,13 +94,16 @@ component!(
     .port(PortDecl::new("p_in", Domain::SignalIn, "pressure [Pa]"))
     .param(ParamDecl::real("T", "K", 293.15, "temperature of liquid leaving the boundary").positive())
     .param(liquid_medium_param("PAO"))
-    .equations(&["port.p = p_in.u", "port.h_outflow = h_of(T)"])),
+    .equations(LIQUID_PRESSURE_SOURCE_EQS)),
     build: |this, b| {
         liquid_medium(b, "medium", "")?;
-        b.eqs(&["port.p = p_in.u", "port.h_outflow = h_of(T)"])?;
+        b.eqs(LIQUID_PRESSURE_SOURCE_EQS)?;
         totalizers(b, "h_of(T)")
     }
 );
+
+const LIQUID_BOUNDARY_MASS_FLOW_T_EQS: &[&str] =
+    &["port.m_flow = -m_flow", "port.h_outflow = h_of(T)"];
 
 component!(
     /// A liquid source with prescribed mass flow and temperature.
@@ -112,10 +119,10 @@ component!(
     .param(ParamDecl::real("m_flow", "kg/s", 0.0, "mass flow leaving the boundary into the system"))
     .param(ParamDecl::real("T", "K", 293.15, "temperature of liquid leaving the boundary").positive())
     .param(liquid_medium_param("PAO"))
-    .equations(&["port.m_flow = -m_flow", "port.h_outflow = h_of(T)"])),
+    .equations(LIQUID_BOUNDARY_MASS_FLOW_T_EQS)),
     build: |this, b| {
         liquid_medium(b, "medium", "")?;
-        b.eqs(&["port.m_flow = -m_flow", "port.h_outflow = h_of(T)"])?;
+        b.eqs(LIQUID_BOUNDARY_MASS_FLOW_T_EQS)?;
         totalizers(b, "h_of(T)")
     }
 );
@@ -750,6 +757,13 @@ component!(
     }
 );
 
+const LIQUID_TEMPERATURE_SENSOR_EQS: &[&str] = &[
+    "h_of(T) = inStream(port.h_outflow)",
+    "y.u = T",
+    "port.m_flow = 0",
+    "port.h_outflow = h_of(T)",
+];
+
 component!(
     /// Temperature of the liquid at a port, as a signal.
     LiquidTemperatureSensor,
@@ -763,13 +777,19 @@ component!(
     .port(PortDecl::new("y", Domain::SignalOut, "temperature [K]"))
     .param(liquid_medium_param("PAO"))
     .var("T", "K", "sensed temperature")
-    .equations(&["h_of(T) = inStream(port.h_outflow)", "y.u = T", "port.m_flow = 0", "port.h_outflow = h_of(T)"]),
+    .equations(LIQUID_TEMPERATURE_SENSOR_EQS),
     build: |this, b| {
         liquid_medium(b, "medium", "")?;
         b.var("T", VarAttrs::new("K").start(293.15).nominal(300.0).doc("sensed temperature"));
-        b.eqs(&["h_of(T) = inStream(port.h_outflow)", "y.u = T", "port.m_flow = 0", "port.h_outflow = h_of(T)"])
+        b.eqs(LIQUID_TEMPERATURE_SENSOR_EQS)
     }
 );
+
+const LIQUID_PRESSURE_SENSOR_EQS: &[&str] = &[
+    "y.u = port.p",
+    "port.m_flow = 0",
+    "port.h_outflow = inStream(port.h_outflow)",
+];
 
 component!(
     /// Pressure of a liquid port, as a signal.
@@ -782,12 +802,20 @@ component!(
     .port(liquid_port("port", "sensed port (no flow)"))
     .port(PortDecl::new("y", Domain::SignalOut, "pressure [Pa]"))
     .param(liquid_medium_param("PAO"))
-    .equations(&["y.u = port.p", "port.m_flow = 0", "port.h_outflow = inStream(port.h_outflow)"]),
+    .equations(LIQUID_PRESSURE_SENSOR_EQS),
     build: |this, b| {
         liquid_medium(b, "medium", "")?;
-        b.eqs(&["y.u = port.p", "port.m_flow = 0", "port.h_outflow = inStream(port.h_outflow)"])
+        b.eqs(LIQUID_PRESSURE_SENSOR_EQS)
     }
 );
+
+const LIQUID_MASS_FLOW_SENSOR_EQS: &[&str] = &[
+    "y.u = a.m_flow",
+    "a.m_flow + b.m_flow = 0",
+    "a.p = b.p",
+    "a.h_outflow = inStream(b.h_outflow)",
+    "b.h_outflow = inStream(a.h_outflow)",
+];
 
 component!(
     /// Mass flow through a liquid line, as a signal.
@@ -802,9 +830,9 @@ component!(
     .port(liquid_port("b", "port b"))
     .port(PortDecl::new("y", Domain::SignalOut, "mass flow a to b [kg/s]"))
     .param(liquid_medium_param("PAO"))
-    .equations(&["y.u = a.m_flow", "a.m_flow + b.m_flow = 0", "a.p = b.p", "a.h_outflow = inStream(b.h_outflow)", "b.h_outflow = inStream(a.h_outflow)"]),
+    .equations(LIQUID_MASS_FLOW_SENSOR_EQS),
     build: |this, b| {
         liquid_medium(b, "medium", "")?;
-        b.eqs(&["y.u = a.m_flow", "a.m_flow + b.m_flow = 0", "a.p = b.p", "a.h_outflow = inStream(b.h_outflow)", "b.h_outflow = inStream(a.h_outflow)"])
+        b.eqs(LIQUID_MASS_FLOW_SENSOR_EQS)
     }
 );
