@@ -51,6 +51,10 @@ pub struct CompileStats {
     pub largest_block: usize,
     /// Wall time per stage in seconds, in pipeline order.
     pub timings: Vec<(&'static str, f64)>,
+    /// Expression arena size (nodes) after each stage, in pipeline order: `"flatten"` (as
+    /// handed to [`crate::compile_flat`]), then the stages of [`CompileStats::timings`]. The
+    /// differences show how many nodes each stage creates (the arena never shrinks).
+    pub arena_nodes: Vec<(&'static str, usize)>,
 }
 
 /// A compiled model: everything a solver front end needs.
