@@ -47,6 +47,7 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
             .count(),
         ..CompileStats::default()
     };
+    stats.arena_nodes.push(("flatten", flat.arena.len()));
     let t = Instant::now();
     // Alias elimination to a fixed point: substituting one round's aliases exposes new ones
     // (`v = p.v - n.v` becomes `v = p.v` once `n.v` is bound to ground).
@@ -95,9 +96,11 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
         .map(|i| SymId(i as u32))
         .collect();
     stats.timings.push(("alias", t.elapsed().as_secs_f64()));
+    stats.arena_nodes.push(("alias", flat.arena.len()));
     let t = Instant::now();
     let dae = analyze::analyze(&mut flat, equations, &unknowns).map_err(|e| vec![e])?;
     stats.timings.push(("structure", t.elapsed().as_secs_f64()));
+    stats.arena_nodes.push(("structure", flat.arena.len()));
     let t = Instant::now();
     let (reduced, eliminated) = reduce::reduce(&mut flat, &dae);
     replacement.resize(flat.syms.len(), None);
@@ -121,6 +124,7 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
         }
     }
     stats.timings.push(("causalize", t.elapsed().as_secs_f64()));
+    stats.arena_nodes.push(("causalize", flat.arena.len()));
     let t = Instant::now();
     let mut compiled =
         codegen::generate(flat, reduced, dae, &replacement, stats).map_err(|e| vec![e])?;
@@ -128,5 +132,7 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
         .stats
         .timings
         .push(("codegen", t.elapsed().as_secs_f64()));
+    let nodes = compiled.flat.arena.len();
+    compiled.stats.arena_nodes.push(("codegen", nodes));
     Ok(compiled)
 }
