@@ -50,22 +50,24 @@ impl SignedUnionFind {
     }
     /// `(root, s)` with `x = s * root`.
     fn find(&mut self, x: usize) -> (usize, f64) {
-        let mut path = Vec::new();
         let mut cur = x;
         let mut s = 1.0;
         while self.parent[cur] as usize != cur {
-            path.push(cur);
             s *= self.sign[cur];
             cur = self.parent[cur] as usize;
         }
         let root = cur;
-        // Path compression: every node on the path points at the root with its total sign.
+        // Path compression: every node on the path points at the root with its total sign (a
+        // second walk instead of a path buffer: `find` runs once per symbol and round).
         let mut acc = s;
-        for &p in &path {
+        let mut p = x;
+        while p != root {
+            let next = self.parent[p] as usize;
             let own = self.sign[p];
             self.parent[p] = root as u32;
             self.sign[p] = acc;
             acc *= own;
+            p = next;
         }
         (root, s)
     }
@@ -105,18 +107,63 @@ fn is_unknown(m: &FlatModel, s: SymId) -> bool {
     matches!(m.syms[s.0 as usize].role, Role::Variable)
 }
 
-fn known_expr(m: &FlatModel, e: ExprId) -> bool {
-    m.arena
-        .reachable(&[e])
-        .into_iter()
-        .all(|n| match m.arena.node(n) {
-            Node::Sym(s) => matches!(m.syms[s.0 as usize].role, Role::Parameter { .. }),
-            Node::Time | Node::Rel { .. } => false,
-            _ => true,
-        })
+/// Memo of [`Known::get`] per arena node (indexed by [`ExprId::index`]): 0 not yet computed, 1
+/// free of unknowns, 2 not. Shared by all residuals and rounds of one elimination, so every node is
+/// classified once instead of once per residual that contains it.
+#[derive(Default)]
+struct Known {
+    state: Vec<u8>,
+    stack: Vec<(ExprId, bool)>,
 }
 
-fn pattern(m: &mut FlatModel, r: ExprId) -> Option<Pattern> {
+impl Known {
+    /// Whether `e` is free of unknowns: only parameters, constants and operations on them (no
+    /// time, no relation).
+    fn get(&mut self, m: &FlatModel, e: ExprId) -> bool {
+        if self.state.len() < m.arena.len() {
+            self.state.resize(m.arena.len(), 0);
+        }
+        if self.state[e.index()] == 0 {
+            self.compute(m, e);
+        }
+        self.state[e.index()] == 1
+    }
+
+    /// Post-order over the not yet classified nodes below `e` (iterative: expressions can be
+    /// deep).
+    fn compute(&mut self, m: &FlatModel, e: ExprId) {
+        let state = &mut self.state;
+        let stack = &mut self.stack;
+        stack.clear();
+        stack.push((e, false));
+        while let Some((x, expanded)) = stack.pop() {
+            if state[x.index()] != 0 {
+                continue;
+            }
+            let node = m.arena.node(x);
+            let known = match node {
+                Node::Sym(s) => Some(matches!(m.syms[s.0 as usize].role, Role::Parameter { .. })),
+                Node::Time | Node::Rel { .. } => Some(false),
+                Node::Const(_) => Some(true),
+                _ if expanded => Some(node.children(&m.arena).all(|c| state[c.index()] == 1)),
+                _ => None,
+            };
+            match known {
+                Some(k) => state[x.index()] = if k { 1 } else { 2 },
+                None => {
+                    stack.push((x, true));
+                    for c in node.children(&m.arena) {
+                        if state[c.index()] == 0 {
+                            stack.push((c, false));
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn pattern(m: &mut FlatModel, known: &mut Known, r: ExprId) -> Option<Pattern> {
     use t2t_expr::Binary;
     let sym_of = |m: &FlatModel, e: ExprId| m.arena.as_sym(e).filter(|&s| is_unknown(m, s));
     match m.arena.node(r) {
@@ -128,12 +175,12 @@ fn pattern(m: &mut FlatModel, r: ExprId) -> Option<Pattern> {
             let sign = if op == Binary::Sub { 1.0 } else { -1.0 };
             match (sym_of(m, a), sym_of(m, b)) {
                 (Some(x), Some(y)) if x != y => Some(Pattern::Pair(x, sign, y)),
-                (Some(x), None) if known_expr(m, b) => {
+                (Some(x), None) if known.get(m, b) => {
                     // x - b = 0 -> x = b ; x + b = 0 -> x = -b
                     let c = if sign > 0.0 { b } else { m.arena.neg(b) };
                     Some(Pattern::Const(x, c))
                 }
-                (None, Some(y)) if known_expr(m, a) => {
+                (None, Some(y)) if known.get(m, a) => {
                     // a - y = 0 -> y = a ; a + y = 0 -> y = -a
                     let c = if sign > 0.0 { a } else { m.arena.neg(a) };
                     Some(Pattern::Const(y, c))
@@ -145,72 +192,112 @@ fn pattern(m: &mut FlatModel, r: ExprId) -> Option<Pattern> {
     }
 }
 
-/// Runs alias elimination on `m` (adding derivative symbols where merged classes need them).
-///
-/// # Errors
-/// When aliased variables carry conflicting fixed start values.
-pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, CompileError> {
-    let n = m.syms.len();
-    let mut is_port = vec![false; n];
-    for p in &m.ports {
-        for v in &p.vars {
-            is_port[v.0 as usize] = true;
+/// State shared by the rounds of one elimination.
+struct Ctx {
+    /// Whether each symbol (by index) is a port variable; symbols created later are not.
+    is_port: Vec<bool>,
+    known: Known,
+}
+
+impl Ctx {
+    fn new(m: &FlatModel) -> Self {
+        let mut is_port = vec![false; m.syms.len()];
+        for p in &m.ports {
+            for v in &p.vars {
+                is_port[v.0 as usize] = true;
+            }
+        }
+        Self {
+            is_port,
+            known: Known::default(),
         }
     }
+}
+
+/// What one round found.
+struct Round {
+    /// `(symbol, replacement)` for every symbol eliminated, in ascending symbol order.
+    bindings: Vec<(SymId, ExprId)>,
+    /// Whether each residual position was consumed as an alias or constant binding.
+    removed: Vec<bool>,
+    n_aliases: usize,
+    n_constants: usize,
+}
+
+/// One round of alias elimination over the residuals at the positions `examine` (ascending);
+/// the residuals at other positions are kept as they are without being looked at.
+///
+/// Only non-roots of the union-find and bound roots have a replacement, so the passes after the
+/// union-find visit just those symbols (in ascending order, as a sweep over all symbols would)
+/// instead of every symbol of the model.
+fn round(
+    m: &mut FlatModel,
+    ctx: &mut Ctx,
+    residuals: &[ExprId],
+    examine: &[usize],
+) -> Result<Round, CompileError> {
+    let n = m.syms.len();
     let mut uf = SignedUnionFind::new(n);
     let mut bound: Vec<Option<ExprId>> = vec![None; n];
     let mut has_der: Vec<bool> = m.syms.iter().map(|s| s.der.is_some()).collect();
-    let mut kept = Vec::new();
+    let mut removed = vec![false; residuals.len()];
+    // Symbols made non-roots, and symbols ever bound, in the order it happened.
+    let mut children: Vec<usize> = Vec::new();
+    let mut ever_bound: Vec<usize> = Vec::new();
     let mut n_aliases = 0;
     let mut n_constants = 0;
-    for (i, &r) in residuals.iter().enumerate() {
-        match pattern(m, r) {
+    for &i in examine {
+        let r = residuals[i];
+        match pattern(m, &mut ctx.known, r) {
             Some(Pattern::Pair(a, s, b)) => {
                 let (ra, sa) = uf.find(a.0 as usize);
                 let (rb, sb) = uf.find(b.0 as usize);
                 if ra == rb || (bound[ra].is_some() && bound[rb].is_some()) {
-                    kept.push(i);
                     continue;
                 }
                 if (bound[ra].is_some() && has_der[rb]) || (bound[rb].is_some() && has_der[ra]) {
-                    kept.push(i);
                     continue;
                 }
                 // ra = sa * s * sb * rb
                 let rel = sa * s * sb;
-                let (child, parent) = if score(m, &is_port, ra) > score(m, &is_port, rb) {
+                let (child, parent) = if score(m, &ctx.is_port, ra) > score(m, &ctx.is_port, rb) {
                     (rb, ra)
                 } else {
                     (ra, rb)
                 };
                 uf.parent[child] = parent as u32;
                 uf.sign[child] = rel;
+                children.push(child);
                 let b_child = bound[child].take();
                 if let Some(c) = b_child {
                     // child = c and child = rel * parent -> parent = rel * c
                     bound[parent] = Some(if rel > 0.0 { c } else { m.arena.neg(c) });
+                    ever_bound.push(parent);
                 }
                 has_der[parent] |= has_der[child];
                 n_aliases += 1;
+                removed[i] = true;
             }
             Some(Pattern::Const(a, c)) => {
                 let (ra, sa) = uf.find(a.0 as usize);
                 if bound[ra].is_some() || has_der[ra] {
-                    kept.push(i);
                     continue;
                 }
                 bound[ra] = Some(if sa > 0.0 { c } else { m.arena.neg(c) });
+                ever_bound.push(ra);
                 n_constants += 1;
+                removed[i] = true;
             }
-            None => kept.push(i),
+            None => {}
         }
     }
-    // Derivatives of merged states: der(a) = s * der(root).
-    for a in 0..n {
+    // Derivatives of merged states: der(a) = s * der(root), for the non-roots `a` among the
+    // original symbols in ascending order (a sweep over all of them would visit exactly these;
+    // one made a non-root here is still visited if the sweep had not passed it yet).
+    let mut pending: std::collections::BinaryHeap<std::cmp::Reverse<usize>> =
+        children.iter().map(|&c| std::cmp::Reverse(c)).collect();
+    while let Some(std::cmp::Reverse(a)) = pending.pop() {
         let (r, s) = uf.find(a);
-        if r == a {
-            continue;
-        }
         if let Some(da) = m.syms[a].der {
             let dr = m.der_sym(SymId(r as u32));
             uf.grow(m.syms.len());
@@ -220,6 +307,10 @@ pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, Com
             if rda != rdr {
                 uf.parent[rda] = rdr as u32;
                 uf.sign[rda] = sda * s * sdr;
+                children.push(rda);
+                if rda > a && rda < n {
+                    pending.push(std::cmp::Reverse(rda));
+                }
             }
         }
     }
@@ -227,11 +318,9 @@ pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, Com
     let total = m.syms.len();
     uf.grow(total);
     bound.resize(total, None);
-    for a in 0..total {
+    children.sort_unstable();
+    for &a in &children {
         let (r, s) = uf.find(a);
-        if r == a {
-            continue;
-        }
         let member = m.syms[a].attrs.clone();
         let rep = &mut m.syms[r].attrs;
         if let Some(st) = member.start {
@@ -269,9 +358,13 @@ pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, Com
             rep.state_select = member.state_select;
         }
     }
-    // Replacement expressions.
-    let mut replacement: Vec<Option<ExprId>> = Vec::with_capacity(total);
-    for a in 0..total {
+    // Replacement expressions: the non-roots and the roots still bound, in ascending order.
+    let mut targets = children;
+    targets.extend(ever_bound.into_iter().filter(|&r| bound[r].is_some()));
+    targets.sort_unstable();
+    targets.dedup();
+    let mut bindings = Vec::with_capacity(targets.len());
+    for a in targets {
         let (r, s) = uf.find(a);
         let target = match bound[r] {
             Some(c) => Some(if s > 0.0 { c } else { m.arena.neg(c) }),
@@ -281,12 +374,266 @@ pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, Com
             }
             None => None,
         };
-        replacement.push(target);
+        if let Some(t) = target {
+            bindings.push((SymId(a as u32), t));
+        }
     }
-    Ok(Aliases {
-        replacement,
-        kept,
+    Ok(Round {
+        bindings,
+        removed,
         n_aliases,
         n_constants,
     })
+}
+
+/// Runs one round of alias elimination on `m` (adding derivative symbols where merged classes
+/// need them). [`eliminate_all`] runs rounds to the fixed point.
+///
+/// # Errors
+/// When aliased variables carry conflicting fixed start values.
+pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, CompileError> {
+    let mut ctx = Ctx::new(m);
+    let all: Vec<usize> = (0..residuals.len()).collect();
+    let r = round(m, &mut ctx, residuals, &all)?;
+    let mut replacement = vec![None; m.syms.len()];
+    for (s, e) in r.bindings {
+        replacement[s.0 as usize] = Some(e);
+    }
+    Ok(Aliases {
+        replacement,
+        kept: (0..residuals.len()).filter(|&i| !r.removed[i]).collect(),
+        n_aliases: r.n_aliases,
+        n_constants: r.n_constants,
+    })
+}
+
+/// The result of alias elimination to the fixed point.
+#[derive(Clone, Debug, Default)]
+pub struct Eliminated {
+    /// The remaining equations' residuals, over the surviving symbols.
+    pub residuals: Vec<ExprId>,
+    /// For each remaining residual, the index of its equation in the input.
+    pub kept: Vec<usize>,
+    /// For each symbol eliminated, its replacement over the surviving symbols and parameters.
+    pub replacement: Vec<Option<ExprId>>,
+    /// Number of variable-variable aliases removed.
+    pub n_aliases: usize,
+    /// Number of variables bound to constants.
+    pub n_constants: usize,
+}
+
+/// Alias elimination to a fixed point (at most `max_rounds` rounds): substituting one round's
+/// aliases exposes new ones (`v = p.v - n.v` becomes `v = p.v` once `n.v` is bound to ground).
+///
+/// The same rounds as repeated [`eliminate`] plus substitution, with the work of a round after
+/// the first limited to what the previous one changed: only residuals that substitution
+/// rewrote are examined again (one left as it was, and not consumed, cannot match in a later
+/// round: a residual rejected by the union-find always contains an eliminated symbol), and no
+/// substitution runs after a round that eliminated nothing.
+///
+/// # Errors
+/// When aliased variables carry conflicting fixed start values.
+pub fn eliminate_all(
+    m: &mut FlatModel,
+    mut residuals: Vec<ExprId>,
+    max_rounds: usize,
+) -> Result<Eliminated, CompileError> {
+    let mut ctx = Ctx::new(m);
+    let mut kept: Vec<usize> = (0..residuals.len()).collect();
+    let mut examine: Vec<usize> = kept.clone();
+    let mut replacement: Vec<Option<ExprId>> = vec![None; m.syms.len()];
+    let mut eliminated: Vec<usize> = Vec::new();
+    let (mut n_aliases, mut n_constants) = (0, 0);
+    for _ in 0..max_rounds {
+        let r = round(m, &mut ctx, &residuals, &examine)?;
+        n_aliases += r.n_aliases;
+        n_constants += r.n_constants;
+        if r.n_aliases + r.n_constants == 0 {
+            // Nothing consumed, so nothing bound: substitution would change nothing.
+            break;
+        }
+        replacement.resize(m.syms.len(), None);
+        // This round's map, dense by symbol.
+        let mut map: Vec<Option<ExprId>> = vec![None; m.syms.len()];
+        for &(s, e) in &r.bindings {
+            map[s.0 as usize] = Some(e);
+        }
+        let mut lookup = |s: SymId| map.get(s.0 as usize).copied().flatten();
+        let (mut next_res, mut next_kept) = (Vec::new(), Vec::new());
+        for (i, &res) in residuals.iter().enumerate() {
+            if !r.removed[i] {
+                next_res.push(res);
+                next_kept.push(kept[i]);
+            }
+        }
+        let rewritten = m.arena.substitute_many(&next_res, &mut lookup);
+        examine.clear();
+        for (i, (&old, &new)) in next_res.iter().zip(&rewritten).enumerate() {
+            if old != new {
+                examine.push(i);
+            }
+        }
+        residuals = rewritten;
+        kept = next_kept;
+        // Compose: earlier replacements are rewritten in terms of this round's survivors.
+        let roots: Vec<ExprId> = eliminated
+            .iter()
+            .map(|&i| replacement[i].expect("eliminated symbols have a replacement"))
+            .collect();
+        let rewritten = m.arena.substitute_many(&roots, &mut lookup);
+        for (&i, e) in eliminated.iter().zip(rewritten) {
+            replacement[i] = Some(e);
+        }
+        for &(s, e) in &r.bindings {
+            if replacement[s.0 as usize].is_none() {
+                eliminated.push(s.0 as usize);
+            }
+            replacement[s.0 as usize] = Some(e);
+        }
+    }
+    replacement.resize(m.syms.len(), None);
+    Ok(Eliminated {
+        residuals,
+        kept,
+        replacement,
+        n_aliases,
+        n_constants,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use t2t_domain::VarAttrs;
+
+    fn var(m: &mut FlatModel, name: &str) -> ExprId {
+        let s = m.add_sym(name.into(), Role::Variable, VarAttrs::new(""));
+        m.arena.sym(s)
+    }
+
+    #[test]
+    fn union_find_composes_signs_and_compresses_paths() {
+        let mut uf = SignedUnionFind::new(4);
+        // 0 = -1 * 1, 1 = -1 * 2, 2 = 1 * 3  ->  0 = 3, 1 = -3
+        uf.parent[0] = 1;
+        uf.sign[0] = -1.0;
+        uf.parent[1] = 2;
+        uf.sign[1] = -1.0;
+        uf.parent[2] = 3;
+        uf.sign[2] = 1.0;
+        assert_eq!(uf.find(0), (3, 1.0));
+        // Compressed: every node on the path points at the root with its own total sign.
+        assert_eq!((uf.parent[0], uf.sign[0]), (3, 1.0));
+        assert_eq!((uf.parent[1], uf.sign[1]), (3, -1.0));
+        assert_eq!(uf.find(1), (3, -1.0));
+        assert_eq!(uf.find(3), (3, 1.0));
+    }
+
+    #[test]
+    fn known_is_free_of_unknowns_time_and_relations() {
+        let mut m = FlatModel::default();
+        let x = var(&mut m, "x");
+        let k = m.add_sym(
+            "k".into(),
+            Role::Parameter { value: 2.0 },
+            VarAttrs::new(""),
+        );
+        let k = m.arena.sym(k);
+        let two = m.arena.constant(2.0);
+        let kk = m.arena.mul(k, two);
+        let kx = m.arena.add(kk, x);
+        let t = m.arena.time();
+        let kt = m.arena.mul(kk, t);
+        let rel = m.arena.relation(t2t_expr::RelOp::Lt, k, two, true);
+        let mut known = Known::default();
+        assert!(known.get(&m, kk));
+        assert!(!known.get(&m, kx));
+        assert!(!known.get(&m, kt));
+        assert!(!known.get(&m, rel));
+        assert!(known.get(&m, two));
+        // Nodes made after the first query are classified too.
+        let e = m.arena.sub(kk, two);
+        assert!(known.get(&m, e));
+    }
+
+    /// The reference: rounds of [`eliminate`] and substitution over all residuals, composing the
+    /// replacements every round (what `compile_flat` did before [`eliminate_all`]).
+    fn reference(m: &mut FlatModel, residuals: Vec<ExprId>) -> Eliminated {
+        let mut residuals = residuals;
+        let mut kept: Vec<usize> = (0..residuals.len()).collect();
+        let mut replacement: Vec<Option<ExprId>> = vec![None; m.syms.len()];
+        let (mut n_aliases, mut n_constants) = (0, 0);
+        for _ in 0..8 {
+            let a = eliminate(m, &residuals).unwrap();
+            n_aliases += a.n_aliases;
+            n_constants += a.n_constants;
+            replacement.resize(m.syms.len(), None);
+            let roots: Vec<ExprId> = a.kept.iter().map(|&k| residuals[k]).collect();
+            let mut map = |s: SymId| a.replacement.get(s.0 as usize).copied().flatten();
+            residuals = m.arena.substitute_many(&roots, &mut map);
+            kept = a.kept.iter().map(|&k| kept[k]).collect();
+            for r in replacement.iter_mut().flatten() {
+                *r = m.arena.substitute(*r, &mut map);
+            }
+            for (i, r) in a.replacement.iter().enumerate() {
+                if r.is_some() {
+                    replacement[i] = *r;
+                }
+            }
+            if a.n_aliases + a.n_constants == 0 {
+                break;
+            }
+        }
+        Eliminated {
+            residuals,
+            kept,
+            replacement,
+            n_aliases,
+            n_constants,
+        }
+    }
+
+    #[test]
+    fn fixed_point_matches_rounds_over_all_residuals() {
+        let build = || {
+            let mut m = FlatModel::default();
+            let [a, b, c, d, v, pv, nv, i1, i2] =
+                ["a", "b", "c", "d", "v", "p.v", "n.v", "i1", "i2"].map(|n| var(&mut m, n));
+            let one = m.arena.one();
+            let mut res = Vec::new();
+            // v = p.v - n.v; n.v = 0 exposes v = p.v in the second round.
+            let diff = m.arena.sub(pv, nv);
+            res.push(m.arena.sub(v, diff));
+            res.push(nv);
+            // a = -b, b = c, c = 1 + ... chains and a redundant alias d = a, d = -b.
+            res.push(m.arena.add(a, b));
+            res.push(m.arena.sub(b, c));
+            res.push(m.arena.sub(d, a));
+            let nb = m.arena.neg(b);
+            res.push(m.arena.sub(d, nb));
+            // i1 + i2 = 0 and a nonlinear equation over the survivors.
+            res.push(m.arena.add(i1, i2));
+            let vi = m.arena.mul(v, i1);
+            let vic = m.arena.sub(vi, c);
+            res.push(m.arena.sub(vic, one));
+            let pvc = m.arena.mul(pv, c);
+            res.push(m.arena.sub(pvc, i2));
+            (m, res)
+        };
+        let (mut m1, r1) = build();
+        let (mut m2, r2) = build();
+        let got = eliminate_all(&mut m1, r1, 8).unwrap();
+        let want = reference(&mut m2, r2);
+        assert_eq!(got.kept, want.kept);
+        assert_eq!(got.n_aliases, want.n_aliases);
+        assert_eq!(got.n_constants, want.n_constants);
+        assert!(got.n_aliases >= 4 && got.n_constants >= 1);
+        let show = |m: &FlatModel, e: &[ExprId]| e.iter().map(|&e| m.show(e)).collect::<Vec<_>>();
+        assert_eq!(show(&m1, &got.residuals), show(&m2, &want.residuals));
+        let repl = |m: &FlatModel, r: &[Option<ExprId>]| {
+            r.iter().map(|e| e.map(|e| m.show(e))).collect::<Vec<_>>()
+        };
+        assert_eq!(repl(&m1, &got.replacement), repl(&m2, &want.replacement));
+        assert_eq!(m1.arena.len(), m2.arena.len());
+    }
 }

@@ -5,7 +5,7 @@
 //!
 //! **Never:** integrates in time; never reads anything but what the netlist loader hands it.
 //!
-//! **Pipeline:** [`Flattener`] (instances and connections -> [`FlatModel`]) -> [`alias::eliminate`]
+//! **Pipeline:** [`Flattener`] (instances and connections -> [`FlatModel`]) -> [`alias::eliminate_all`]
 //! -> [`analyze::analyze`] (balance, Pantelides, dummy derivatives, BLT) -> [`codegen::generate`]
 //! ([`CompiledModel`] with residual, Jacobian, indicator and output programs). [`compile_flat`]
 //! runs the stages after flattening.
@@ -49,43 +49,16 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
     };
     stats.arena_nodes.push(("flatten", flat.arena.len()));
     let t = Instant::now();
-    // Alias elimination to a fixed point: substituting one round's aliases exposes new ones
-    // (`v = p.v - n.v` becomes `v = p.v` once `n.v` is bound to ground).
-    let mut residuals: Vec<t2t_expr::ExprId> = flat.equations.iter().map(|e| e.residual).collect();
-    let mut kept: Vec<usize> = (0..residuals.len()).collect();
-    let mut replacement: Vec<Option<t2t_expr::ExprId>> = vec![None; flat.syms.len()];
-    for _round in 0..8 {
-        let a = alias::eliminate(&mut flat, &residuals).map_err(|e| vec![e])?;
-        stats.aliases += a.n_aliases;
-        stats.constants += a.n_constants;
-        let removed = a.n_aliases + a.n_constants;
-        replacement.resize(flat.syms.len(), None);
-        let roots: Vec<t2t_expr::ExprId> = a.kept.iter().map(|&k| residuals[k]).collect();
-        let new_repl = &a.replacement;
-        let mut map = |s: SymId| new_repl.get(s.0 as usize).copied().flatten();
-        residuals = flat.arena.substitute_many(&roots, &mut map);
-        kept = a.kept.iter().map(|&k| kept[k]).collect();
-        // Compose: earlier replacements are rewritten in terms of this round's survivors.
-        let earlier: Vec<(usize, t2t_expr::ExprId)> = replacement
-            .iter()
-            .enumerate()
-            .filter_map(|(i, r)| r.map(|r| (i, r)))
-            .collect();
-        let rewritten = flat
-            .arena
-            .substitute_many(&earlier.iter().map(|e| e.1).collect::<Vec<_>>(), &mut map);
-        for ((i, _), r) in earlier.into_iter().zip(rewritten) {
-            replacement[i] = Some(r);
-        }
-        for (i, r) in a.replacement.iter().enumerate() {
-            if let Some(r) = r {
-                replacement[i] = Some(*r);
-            }
-        }
-        if removed == 0 {
-            break;
-        }
-    }
+    let residuals: Vec<t2t_expr::ExprId> = flat.equations.iter().map(|e| e.residual).collect();
+    let alias::Eliminated {
+        residuals,
+        kept,
+        mut replacement,
+        n_aliases,
+        n_constants,
+    } = alias::eliminate_all(&mut flat, residuals, 8).map_err(|e| vec![e])?;
+    stats.aliases += n_aliases;
+    stats.constants += n_constants;
     let equations: Vec<_> = kept
         .iter()
         .zip(residuals)
