@@ -4,6 +4,12 @@ use crate::diag::{codes, did_you_mean, Code, Diagnostic};
 use crate::schema::*;
 use crate::span::{FileId, Span, Spanned};
 use crate::syntax::{SField, SKind, SVal};
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::fmt;
+
+/// A lazily formatted description or netlist path (see [`Join`]).
+trait Txt: fmt::Display + Copy {}
+impl<T: fmt::Display + Copy> Txt for T {}
 
 /// Fields of `Model(...)`.
 pub const MODEL_FIELDS: &[&str] = &[
@@ -172,18 +178,60 @@ fn join(a: &str, b: &str) -> String {
     }
 }
 
+// Descriptions and netlist paths of the things being converted are passed as `impl Display`
+// and formatted only when a diagnostic is emitted: building them eagerly (several `format!`s
+// per component and connection) was a large part of loading a big model.
+
+/// Displays like [`join`]`(a, b)`.
+#[derive(Clone, Copy)]
+struct Join<'s>(&'s str, &'s str);
+
+impl fmt::Display for Join<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.0.is_empty(), self.1.is_empty()) {
+            (true, _) => f.write_str(self.1),
+            (_, true) => f.write_str(self.0),
+            _ => write!(f, "{}.{}", self.0, self.1),
+        }
+    }
+}
+
+/// Displays as ``{0} `{1}` ``, e.g. ``component `R1` ``.
+#[derive(Clone, Copy)]
+struct Named<'s>(&'static str, &'s str);
+
+impl fmt::Display for Named<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} `{}`", self.0, self.1)
+    }
+}
+
+/// Displays as `{0}[{1}]`, e.g. `connections[3]`.
+#[derive(Clone, Copy)]
+struct Indexed<'s>(&'s str, usize);
+
+impl fmt::Display for Indexed<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}[{}]", self.0, self.1)
+    }
+}
+
+/// Maps with at most this many entries are checked for duplicate keys by a linear scan (no
+/// hash map to allocate for the many one-entry `params` maps).
+const LINEAR_MAP: usize = 8;
+
 /// Unwraps `Some(x)`; `None` becomes absent.
-fn unwrap_option(v: &SVal) -> Option<&SVal> {
+fn unwrap_option<'v, 'a>(v: &'v SVal<'a>) -> Option<&'v SVal<'a>> {
     match &v.kind {
-        SKind::Ident(i) if i == "None" => None,
-        SKind::Tuple(Some((n, _)), items) if n == "Some" && items.len() == 1 => Some(&items[0]),
+        SKind::Ident("None") => None,
+        SKind::Tuple(Some(("Some", _)), items) if items.len() == 1 => Some(&items[0]),
         _ => Some(v),
     }
 }
 
 impl<'a> Ctx<'a> {
-    fn path(&self, local: &str) -> String {
-        join(&self.prefix, local)
+    fn path(&self, local: impl fmt::Display) -> String {
+        join(&self.prefix, &local.to_string())
     }
 
     fn emit(
@@ -192,7 +240,7 @@ impl<'a> Ctx<'a> {
         msg: impl Into<String>,
         span: Span,
         label: &str,
-        local_path: &str,
+        local_path: impl fmt::Display,
     ) -> &mut Diagnostic {
         let d = Diagnostic::error(code, msg, span)
             .with_primary_label(label)
@@ -201,7 +249,7 @@ impl<'a> Ctx<'a> {
         self.diags.last_mut().expect("just pushed")
     }
 
-    fn wrong_type(&mut self, v: &SVal, expected: &str, what: &str, path: &str) {
+    fn wrong_type(&mut self, v: &SVal, expected: &str, what: impl Txt, path: impl Txt) {
         let d = self.emit(
             codes::WRONG_TYPE,
             format!(
@@ -216,14 +264,14 @@ impl<'a> Ctx<'a> {
     }
 
     /// Checks a struct's fields: unknown and duplicate fields are reported; returns the known ones.
-    fn fields<'v>(
+    fn fields<'v, 't>(
         &mut self,
-        v: &'v SVal,
-        what: &str,
-        path: &str,
+        v: &'v SVal<'t>,
+        what: impl Txt,
+        path: impl Txt,
         allowed: &[&str],
         struct_name: Option<&str>,
-    ) -> Option<Vec<&'v SField>> {
+    ) -> Option<Vec<&'v SField<'t>>> {
         let SKind::Struct(name, fields) = &v.kind else {
             let exp = match struct_name {
                 Some(n) => format!("a struct `{n}(...)`"),
@@ -233,7 +281,7 @@ impl<'a> Ctx<'a> {
             return None;
         };
         if let (Some((n, nspan)), Some(exp)) = (name, struct_name) {
-            if n != exp {
+            if *n != exp {
                 self.emit(
                     codes::WRONG_TYPE,
                     format!("expected `{exp}(...)`, found `{n}(...)`"),
@@ -243,11 +291,11 @@ impl<'a> Ctx<'a> {
                 );
             }
         }
-        let mut out: Vec<&SField> = Vec::new();
+        let mut out: Vec<&SField> = Vec::with_capacity(fields.len());
         for f in fields {
-            if !allowed.contains(&f.name.as_str()) {
+            if !allowed.contains(&f.name) {
                 let mut hint = String::new();
-                if let Some(c) = did_you_mean(&f.name, allowed) {
+                if let Some(c) = did_you_mean(f.name, allowed) {
                     hint = format!("did you mean `{c}`? ");
                 }
                 hint.push_str(&format!("expected one of: {}", allowed.join(", ")));
@@ -279,9 +327,9 @@ impl<'a> Ctx<'a> {
         Some(out)
     }
 
-    fn string(&mut self, v: &SVal, what: &str, path: &str) -> Option<Spanned<String>> {
+    fn string(&mut self, v: &SVal, what: impl Txt, path: impl Txt) -> Option<Spanned<String>> {
         match &v.kind {
-            SKind::Str(s) => Some(Spanned::new(s.clone(), v.span)),
+            SKind::Str(s) => Some(Spanned::new(s.to_string(), v.span)),
             _ => {
                 self.wrong_type(v, "a string", what, path);
                 None
@@ -289,7 +337,7 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    fn number(&mut self, v: &SVal, what: &str, path: &str) -> Option<Spanned<f64>> {
+    fn number(&mut self, v: &SVal, what: impl Txt, path: impl Txt) -> Option<Spanned<f64>> {
         match &v.kind {
             SKind::Num(n) => Some(Spanned::new(*n, v.span)),
             _ => {
@@ -299,7 +347,7 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    fn boolean(&mut self, v: &SVal, what: &str, path: &str) -> Option<Spanned<bool>> {
+    fn boolean(&mut self, v: &SVal, what: impl Txt, path: impl Txt) -> Option<Spanned<bool>> {
         match &v.kind {
             SKind::Bool(b) => Some(Spanned::new(*b, v.span)),
             _ => {
@@ -309,7 +357,7 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    fn value(&mut self, v: &SVal, what: &str, path: &str) -> Option<Value> {
+    fn value(&mut self, v: &SVal, what: impl Txt, path: impl Txt) -> Option<Value> {
         let raw = self
             .src
             .get(v.span.start..v.span.end)
@@ -318,9 +366,9 @@ impl<'a> Ctx<'a> {
         let kind = match &v.kind {
             SKind::Num(n) => ValueKind::Number(*n),
             SKind::Bool(b) => ValueKind::Bool(*b),
-            SKind::Str(s) => ValueKind::Str(s.clone()),
+            SKind::Str(s) => ValueKind::Str(s.to_string()),
             SKind::List(items) => {
-                let mut out = Vec::new();
+                let mut out = Vec::with_capacity(items.len());
                 for it in items {
                     out.push(self.value(it, what, path)?);
                 }
@@ -338,29 +386,36 @@ impl<'a> Ctx<'a> {
         })
     }
 
-    fn list<'v>(&mut self, v: &'v SVal, what: &str, path: &str) -> Vec<&'v SVal> {
+    fn list<'v, 't>(&mut self, v: &'v SVal<'t>, what: impl Txt, path: impl Txt) -> &'v [SVal<'t>] {
         match &v.kind {
-            SKind::List(items) => items.iter().collect(),
+            SKind::List(items) => items,
             _ => {
                 self.wrong_type(v, "a list `[...]`", what, path);
-                Vec::new()
+                &[]
             }
         }
     }
 
     /// A map with string keys; reports non-string and duplicate keys.
-    fn map<'v>(&mut self, v: &'v SVal, what: &str, path: &str) -> Vec<(Name, &'v SVal)> {
+    fn map<'v, 't>(
+        &mut self,
+        v: &'v SVal<'t>,
+        what: impl Txt,
+        path: impl Txt,
+    ) -> Vec<(Name, &'v SVal<'t>)> {
         let SKind::Map(items) = &v.kind else {
             self.wrong_type(v, "a map `{...}`", what, path);
             return Vec::new();
         };
-        let mut out: Vec<(Name, &SVal)> = Vec::new();
+        let mut out: Vec<(Name, &SVal)> = Vec::with_capacity(items.len());
         // Position in `out` of each key (a linear search per key made large maps quadratic).
-        let mut first: std::collections::HashMap<String, usize> =
-            std::collections::HashMap::with_capacity(items.len());
+        let mut first: FxHashMap<&str, usize> = FxHashMap::default();
+        if items.len() > LINEAR_MAP {
+            first.reserve(items.len());
+        }
         for (k, val) in items {
-            let key = match &k.kind {
-                SKind::Str(s) => Spanned::new(s.clone(), k.span),
+            let key: &str = match &k.kind {
+                SKind::Str(s) => s,
                 SKind::Ident(s) => {
                     self.emit(
                         codes::WRONG_TYPE,
@@ -377,26 +432,33 @@ impl<'a> Ctx<'a> {
                     continue;
                 }
             };
-            if let Some(&i) = first.get(&key.value) {
+            let prev = if items.len() > LINEAR_MAP {
+                first.get(key).copied()
+            } else {
+                out.iter().position(|(n, _)| n.value == key)
+            };
+            if let Some(i) = prev {
                 let ps = out[i].0.span;
                 self.emit(
                     codes::DUPLICATE_KEY,
-                    format!("duplicate key `{}` in {what}", key.value),
-                    key.span,
+                    format!("duplicate key `{key}` in {what}"),
+                    k.span,
                     "duplicate key",
-                    &join(path, &key.value),
+                    join(&path.to_string(), key),
                 )
                 .labels
                 .push((ps, "first defined here".into()));
                 continue;
             }
-            first.insert(key.value.clone(), out.len());
-            out.push((key, val));
+            if items.len() > LINEAR_MAP {
+                first.insert(key, out.len());
+            }
+            out.push((Spanned::new(key.to_string(), k.span), val));
         }
         out
     }
 
-    fn check_ident(&mut self, name: &Name, what: &str, path: &str) {
+    fn check_ident(&mut self, name: &Name, what: &str, path: impl Txt) {
         if !is_identifier(&name.value) {
             let fixed: String = name
                 .value
@@ -421,7 +483,7 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    fn port_path(&mut self, s: Spanned<String>, path: &str) -> PortPath {
+    fn port_path(&mut self, s: Spanned<String>, path: impl Txt) -> PortPath {
         let segments = match parse_path(&s.value) {
             Ok(segs) => segs,
             Err((_off, msg)) => {
@@ -437,13 +499,13 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    fn doc(&mut self, v: &SVal, path: &str) -> Option<Spanned<String>> {
+    fn doc(&mut self, v: &SVal, path: impl Txt) -> Option<Spanned<String>> {
         self.string(v, "`doc`", path)
     }
 
-    fn equations(&mut self, v: &SVal, what: &str, path: &str) -> Vec<Equation> {
+    fn equations(&mut self, v: &SVal, what: impl Txt, path: impl Txt) -> Vec<Equation> {
         let mut out = Vec::new();
-        for (i, e) in self.list(v, what, path).into_iter().enumerate() {
+        for (i, e) in self.list(v, what, path).iter().enumerate() {
             let p = format!("{path}[{i}]");
             let Some(s) = self.string(e, "an equation", &p) else {
                 continue;
@@ -476,7 +538,7 @@ impl<'a> Ctx<'a> {
         out
     }
 
-    fn state_select(&mut self, v: &SVal, path: &str) -> Option<Spanned<StateSelect>> {
+    fn state_select(&mut self, v: &SVal, path: impl Txt) -> Option<Spanned<StateSelect>> {
         let s = self.string(v, "`state_select`", path)?;
         match StateSelect::parse(&s.value) {
             Some(ss) => Some(Spanned::new(ss, s.span)),
@@ -514,37 +576,38 @@ impl<'a> Ctx<'a> {
             let Some(val) = unwrap_option(&f.value) else {
                 continue;
             };
-            match f.name.as_str() {
+            match f.name {
                 "doc" => m.doc = self.doc(val, ""),
                 "parameters" => {
                     for (k, pv) in self.map(val, "`parameters`", "") {
-                        self.check_ident(&k, "parameter", &k.value);
-                        let p = k.value.clone();
-                        if let Some(value) = self.value(pv, &format!("parameter `{p}`"), &p) {
+                        self.check_ident(&k, "parameter", k.value.as_str());
+                        let p = k.value.as_str();
+                        if let Some(value) = self.value(pv, Named("parameter", p), p) {
                             m.parameters.push(Parameter { name: k, value });
                         }
                     }
                 }
                 "components" => {
-                    for (k, cv) in self.map(val, "`components`", "") {
-                        self.check_ident(&k, "component", &k.value);
+                    let entries = self.map(val, "`components`", "");
+                    m.components.reserve(entries.len());
+                    for (k, cv) in entries {
+                        self.check_ident(&k, "component", k.value.as_str());
                         if let Some(c) = self.component(k, cv) {
                             m.components.push(c);
                         }
                     }
                 }
                 "connections" => {
-                    for (i, cv) in self
-                        .list(val, "`connections`", "connections")
-                        .into_iter()
-                        .enumerate()
-                    {
-                        let p = format!("connections[{i}]");
-                        let mut paths = Vec::new();
+                    let sets = self.list(val, "`connections`", "connections");
+                    m.connections.reserve(sets.len());
+                    for (i, cv) in sets.iter().enumerate() {
+                        let p = Indexed("connections", i);
                         let before = self.diags.len();
-                        for pv in self.list(cv, "a connection set", &p) {
-                            if let Some(s) = self.string(pv, "a port path", &p) {
-                                paths.push(self.port_path(s, &p));
+                        let items = self.list(cv, "a connection set", p);
+                        let mut paths = Vec::with_capacity(items.len());
+                        for pv in items {
+                            if let Some(s) = self.string(pv, "a port path", p) {
+                                paths.push(self.port_path(s, p));
                             }
                         }
                         if self.diags.len() > before {
@@ -559,8 +622,8 @@ impl<'a> Ctx<'a> {
                 }
                 "ports" => {
                     for (k, pv) in self.map(val, "`ports`", "ports") {
-                        self.check_ident(&k, "port", &k.value);
-                        if let Some(s) = self.string(pv, "a port target path", &k.value) {
+                        self.check_ident(&k, "port", k.value.as_str());
+                        if let Some(s) = self.string(pv, "a port target path", k.value.as_str()) {
                             exposed_raw.push((k, s));
                         }
                     }
@@ -589,8 +652,7 @@ impl<'a> Ctx<'a> {
             }
         }
         for (name, target) in exposed_raw {
-            let p = name.value.clone();
-            let target = self.port_path(target, &p);
+            let target = self.port_path(target, name.value.as_str());
             m.ports.push(PortAlias { name, target });
         }
         self.check_model(&m);
@@ -598,11 +660,13 @@ impl<'a> Ctx<'a> {
     }
 
     fn component(&mut self, name: Name, v: &SVal) -> Option<Component> {
-        let cname = name.value.clone();
-        let what = format!("component `{cname}`");
-        let fields = self.fields(v, &what, &cname, COMPONENT_FIELDS, None)?;
+        // `name` moves into the component at the end; until then its text is borrowed for the
+        // lazily built descriptions and paths.
+        let cname = name.value.as_str();
+        let what = Named("component", cname);
+        let fields = self.fields(v, what, cname, COMPONENT_FIELDS, None)?;
         let mut c = Component {
-            name,
+            name: Spanned::new(String::new(), name.span),
             span: v.span,
             kind: None,
             params: Vec::new(),
@@ -617,48 +681,52 @@ impl<'a> Ctx<'a> {
             let Some(val) = unwrap_option(&f.value) else {
                 continue;
             };
-            match f.name.as_str() {
-                "type" => ty = self.string(val, "`type`", &cname).map(|s| (f.name_span, s)),
-                "file" => file = self.string(val, "`file`", &cname).map(|s| (f.name_span, s)),
+            match f.name {
+                "type" => ty = self.string(val, "`type`", cname).map(|s| (f.name_span, s)),
+                "file" => file = self.string(val, "`file`", cname).map(|s| (f.name_span, s)),
                 "params" => {
-                    for (k, pv) in self.map(val, &format!("`params` of {what}"), &cname) {
-                        let p = join(&cname, &k.value);
-                        self.check_ident(&k, "parameter", &p);
-                        if let Some(value) = self.value(pv, &format!("parameter `{}`", k.value), &p)
-                        {
+                    let entries = self.map(val, format_args!("`params` of {what}"), cname);
+                    c.params.reserve_exact(entries.len());
+                    for (k, pv) in entries {
+                        let p = Join(cname, &k.value);
+                        self.check_ident(&k, "parameter", p);
+                        if let Some(value) = self.value(pv, Named("parameter", &k.value), p) {
                             c.params.push(Binding { name: k, value });
                         }
                     }
                 }
                 "start" => {
-                    for (k, pv) in self.map(val, &format!("`start` of {what}"), &cname) {
-                        let p = join(&cname, &k.value);
-                        if parse_path(&k.value).is_err() {
-                            self.check_ident(&k, "variable", &p);
+                    let entries = self.map(val, format_args!("`start` of {what}"), cname);
+                    c.start.reserve_exact(entries.len());
+                    for (k, pv) in entries {
+                        let p = Join(cname, &k.value);
+                        // An identifier is always a valid path: skip building its segments.
+                        if !is_identifier(&k.value) && parse_path(&k.value).is_err() {
+                            self.check_ident(&k, "variable", p);
                         }
-                        if let Some(value) =
-                            self.value(pv, &format!("start value of `{}`", k.value), &p)
-                        {
+                        if let Some(value) = self.value(pv, Named("start value of", &k.value), p) {
                             c.start.push(Binding { name: k, value });
                         }
                     }
                 }
                 "fixed" => {
-                    for fv in self.list(val, &format!("`fixed` of {what}"), &cname) {
-                        if let Some(s) = self.string(fv, "a variable name", &cname) {
+                    let items = self.list(val, format_args!("`fixed` of {what}"), cname);
+                    c.fixed.reserve_exact(items.len());
+                    for fv in items {
+                        if let Some(s) = self.string(fv, "a variable name", cname) {
                             c.fixed.push(s);
                         }
                     }
                 }
                 "state_select" => {
-                    for (k, sv) in self.map(val, &format!("`state_select` of {what}"), &cname) {
-                        let p = join(&cname, &k.value);
-                        if let Some(ss) = self.state_select(sv, &p) {
+                    for (k, sv) in self.map(val, format_args!("`state_select` of {what}"), cname) {
+                        let p = Join(cname, &k.value);
+                        if let Some(ss) = self.state_select(sv, p) {
                             c.state_select.push((k, ss));
                         }
                     }
                 }
-                "doc" => c.doc = self.doc(val, &cname),
+                "doc" => c.doc = self.doc(val, cname),
                 _ => {}
             }
         }
@@ -676,7 +744,7 @@ impl<'a> Ctx<'a> {
                     format!("{what} has both `type` and `file`"),
                     fs,
                     "`file` given here",
-                    &cname,
+                    cname,
                 )
                 .labels
                 .push((ts, "`type` given here".into()));
@@ -685,7 +753,7 @@ impl<'a> Ctx<'a> {
                 }
             }
             (None, None) => {
-                self.emit(codes::NO_TYPE_OR_FILE, format!("{what} has neither `type` nor `file`"), c.name.span, "", &cname)
+                self.emit(codes::NO_TYPE_OR_FILE, format!("{what} has neither `type` nor `file`"), name.span, "", cname)
                     .hint = Some("add `type: \"Resistor\"` (a library or user type) or `file: \"sub.ron\"` (a subsystem)".into());
             }
         }
@@ -700,17 +768,17 @@ impl<'a> Ctx<'a> {
                     ),
                     None => format!("add a start value: `start: {{ \"{}\": 0.0 }}`", fx.value),
                 };
-                let p = join(&cname, &fx.value);
                 self.emit(
                     codes::FIXED_WITHOUT_START,
                     format!("`{}` is fixed but has no start value in {what}", fx.value),
                     fx.span,
                     "no start value",
-                    &p,
+                    Join(cname, &fx.value),
                 )
                 .hint = Some(hint);
             }
         }
+        c.name = name;
         Some(c)
     }
 
@@ -733,7 +801,7 @@ impl<'a> Ctx<'a> {
             let Some(val) = unwrap_option(&f.value) else {
                 continue;
             };
-            match f.name.as_str() {
+            match f.name {
                 "doc" => t.doc = self.doc(val, &tp),
                 "ports" => {
                     for (k, pv) in self.map(val, &format!("`ports` of {what}"), &tp) {
@@ -765,7 +833,7 @@ impl<'a> Ctx<'a> {
                             let Some(val) = unwrap_option(&f.value) else {
                                 continue;
                             };
-                            match f.name.as_str() {
+                            match f.name {
                                 "default" => d.default = self.value(val, "`default`", &p),
                                 "unit" => d.unit = self.string(val, "`unit`", &p),
                                 "min" => d.min = self.value(val, "`min`", &p),
@@ -801,7 +869,7 @@ impl<'a> Ctx<'a> {
                             let Some(val) = unwrap_option(&f.value) else {
                                 continue;
                             };
-                            match f.name.as_str() {
+                            match f.name {
                                 "start" => d.start = self.value(val, "`start`", &p),
                                 "unit" => d.unit = self.string(val, "`unit`", &p),
                                 "fixed" => d.fixed = self.boolean(val, "`fixed`", &p),
@@ -867,7 +935,7 @@ impl<'a> Ctx<'a> {
                 ),
                 n.span,
                 "declared again here",
-                &join(&tp, &n.value),
+                join(&tp, &n.value),
             )
             .labels
             .push((first, format!("first declared as a {fkind} here")));
@@ -890,7 +958,7 @@ impl<'a> Ctx<'a> {
             let Some(val) = unwrap_option(&f.value) else {
                 continue;
             };
-            match f.name.as_str() {
+            match f.name {
                 "domain" => {
                     have_domain = true;
                     if let Some(s) = self.string(val, "`domain`", p) {
@@ -995,7 +1063,7 @@ impl<'a> Ctx<'a> {
                 );
                 continue;
             }
-            let slot = match f.name.as_str() {
+            let slot = match f.name {
                 "start_time" => &mut e.start_time,
                 "stop_time" => &mut e.stop_time,
                 "rtol" => &mut e.rtol,
@@ -1029,9 +1097,9 @@ impl<'a> Ctx<'a> {
         let port_names: Vec<&str> = m.ports.iter().map(|p| p.name.value.as_str()).collect();
         // Set views for the membership tests (one per connection path; `Vec::contains` made
         // this check quadratic), the vectors keep declaration order for hints.
-        let comp_set: std::collections::HashSet<&str> = comp_names.iter().copied().collect();
-        let port_set: std::collections::HashSet<&str> = port_names.iter().copied().collect();
-        let unknown_head = |ctx: &mut Self, pp: &PortPath, path: &str, allow_ports: bool| {
+        let comp_set: FxHashSet<&str> = comp_names.iter().copied().collect();
+        let port_set: FxHashSet<&str> = port_names.iter().copied().collect();
+        let unknown_head = |ctx: &mut Self, pp: &PortPath, path: &dyn fmt::Display, allow_ports| {
             let Some(head) = pp.head() else { return };
             let known = comp_set.contains(head) || (allow_ports && port_set.contains(head));
             if known {
@@ -1060,23 +1128,24 @@ impl<'a> Ctx<'a> {
             .hint = Some(hint);
         };
         for (i, c) in m.connections.iter().enumerate() {
-            let p = format!("connections[{i}]");
-            let mut distinct: Vec<&PortPath> = Vec::new();
-            for pp in &c.paths {
-                if let Some(prev) = distinct.iter().find(|d| d.text == pp.text) {
+            let p = Indexed("connections", i);
+            let mut distinct = 0usize;
+            for (j, pp) in c.paths.iter().enumerate() {
+                // The first earlier path of the same text is the one kept as distinct.
+                if let Some(prev) = c.paths[..j].iter().find(|d| d.text == pp.text) {
                     let ps = prev.span;
                     self.emit(
                         codes::DUPLICATE_PATH,
                         format!("path `{}` appears twice in one connection set", pp.text),
                         pp.span,
                         "duplicate",
-                        &p,
+                        p,
                     )
                     .labels
                     .push((ps, "first listed here".into()));
                     continue;
                 }
-                distinct.push(pp);
+                distinct += 1;
                 unknown_head(self, pp, &p, true);
                 if pp.segments.len() == 1 && comp_set.contains(pp.segments[0].name.as_str()) {
                     self.emit(
@@ -1084,22 +1153,23 @@ impl<'a> Ctx<'a> {
                         format!("path `{}` names a component, not a port", pp.text),
                         pp.span,
                         "missing port name",
-                        &p,
+                        p,
                     )
                     .hint = Some(format!("write `{}.<port>`", pp.text));
                 }
             }
-            if distinct.len() < 2 && !self.bad_conns.contains(&i) {
+            // `bad_conns` is filled in connection order, hence sorted.
+            if distinct < 2 && self.bad_conns.binary_search(&i).is_err() {
                 self.emit(
                     codes::SHORT_CONNECTION,
                     format!(
                         "connection set has {} distinct path{}; at least 2 are needed",
-                        distinct.len(),
-                        if distinct.len() == 1 { "" } else { "s" }
+                        distinct,
+                        if distinct == 1 { "" } else { "s" }
                     ),
                     c.span,
                     "too few paths",
-                    &p,
+                    p,
                 )
                 .hint = Some("list two or more ports to join, e.g. [\"R1.n\", \"C1.p\"]".into());
             }
@@ -1120,7 +1190,7 @@ impl<'a> Ctx<'a> {
                 continue;
             }
             let pp = self.port_path(s.clone(), "steady_state");
-            unknown_head(self, &pp, "steady_state", false);
+            unknown_head(self, &pp, &"steady_state", false);
         }
     }
 }

@@ -11,8 +11,11 @@
 //! tree where every node carries a [`Span`]; the tree is then converted into the typed schema
 //! ([`ModelFile`]) with error recovery, so *all* problems of a file are reported at once. The `ron`
 //! crate is used as a second opinion on syntax: whenever either parser rejects a file, ron's message
-//! and position are reported (they are the reference for what RON is). Serde deserialization alone
-//! would give positions only for syntax errors, not spans of values, which semantic errors need.
+//! and position are reported (they are the reference for what RON is). Large files (1 MiB and more)
+//! that our parser accepts and finds *plain* (only constructs on which both parsers agree, as in
+//! generated models) skip the ron pass, which cost as much as our parse. Serde deserialization
+//! alone would give positions only for syntax errors, not spans of values, which semantic errors
+//! need. The value tree borrows the file text, so parsing does not allocate per token.
 //!
 //! ```no_run
 //! let (netlist, diags) = t2t_netlist::load("models/examples/rc_circuit.ron");

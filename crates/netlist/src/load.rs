@@ -256,10 +256,25 @@ impl<'o> Loader<'o> {
         prefix: String,
         included_by: Option<Span>,
     ) -> Option<FileIdx> {
-        let id = self.sources.add(name, path, text);
-        let text = self.sources.text(id).to_string();
+        // The file's id is known before the source map takes the text: parsing and conversion
+        // borrow `text` (the tree points into it), then it moves into the map, without a copy.
+        let id = self.sources.next_id();
         let canon = self.canon(path).unwrap_or_else(|| normalize(path));
-        let Some(tree) = syntax_check(&text, id, &mut self.diags) else {
+        let model = syntax_check(&text, id, &mut self.diags).map(|tree| {
+            let mut ctx = Ctx {
+                src: &text,
+                file: id,
+                prefix: prefix.clone(),
+                diags: Vec::new(),
+                bad_conns: Vec::new(),
+            };
+            let model = ctx.model(&tree);
+            self.diags.append(&mut ctx.diags);
+            model
+        });
+        let added = self.sources.add(name, path, text);
+        debug_assert_eq!(added, id);
+        let Some(model) = model else {
             self.by_canon.insert(canon, None);
             if included_by.is_none() && self.files.is_empty() {
                 // The root: keep an empty model so the caller still gets the source map.
@@ -270,15 +285,6 @@ impl<'o> Loader<'o> {
             }
             return None;
         };
-        let mut ctx = Ctx {
-            src: &text,
-            file: id,
-            prefix,
-            diags: Vec::new(),
-            bad_conns: Vec::new(),
-        };
-        let model = ctx.model(&tree);
-        self.diags.append(&mut ctx.diags);
         let idx = FileIdx(self.files.len());
         self.files.push(model);
         self.by_canon.insert(canon.clone(), Some(idx));
@@ -549,12 +555,33 @@ fn missing_file_hint(target: &Path, virt: &[(PathBuf, String)]) -> Option<String
     Some(h)
 }
 
+/// Files at least this large skip the `ron` cross-check when they are plain (see
+/// [`syntax_check`]); smaller ones, i.e. every hand-written model, are always checked by both.
+const RON_CHECK_MAX: usize = 1 << 20;
+
 /// Parses with our parser and double-checks with ron; returns the tree if our parser succeeded.
 /// A syntax error is reported with ron's message and position when ron also rejects the text.
-fn syntax_check(text: &str, id: FileId, diags: &mut Vec<Diagnostic>) -> Option<syntax::SVal> {
+///
+/// A large file that our parser accepts and finds plain ([`syntax::Parsed::plain`]: written only
+/// with constructs on which both parsers agree, as generated files are) is not given to ron: ron
+/// would accept it too, and its pass cost as much as our parse.
+fn syntax_check<'t>(
+    text: &'t str,
+    id: FileId,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<syntax::SVal<'t>> {
     let ours = syntax::parse(text, id);
+    let trust_ours = matches!(&ours, Ok(p) if p.plain && text.len() >= RON_CHECK_MAX);
     // Validation only: `IgnoredAny` walks the same grammar as `ron::Value` without building a tree.
-    let theirs = ron::from_str::<serde::de::IgnoredAny>(text).err();
+    let theirs = if trust_ours {
+        None
+    } else {
+        ron::from_str::<serde::de::IgnoredAny>(text).err()
+    };
+    if ours.is_ok() && theirs.is_none() {
+        return ours.ok().map(|p| p.value);
+    }
+    // Error paths only: the line table of the text, for ron's line:column positions.
     let file = crate::span::SourceFile::new("", "", text);
     let ron_span = |e: &ron::error::SpannedError| {
         let s = file.offset_of(e.span.start.line, e.span.start.col);
@@ -609,7 +636,7 @@ fn syntax_check(text: &str, id: FileId, diags: &mut Vec<Diagnostic>) -> Option<s
             d.labels.push((*s, h.clone()));
         }
     }
-    ours.ok()
+    ours.ok().map(|p| p.value)
 }
 
 #[allow(dead_code)]

@@ -236,6 +236,11 @@ impl SourceMap {
         id
     }
 
+    /// The id the next [`SourceMap::add`] will return.
+    pub(crate) fn next_id(&self) -> FileId {
+        FileId(self.files.len() as u32)
+    }
+
     /// The file with id `id`, if any.
     pub fn get(&self, id: FileId) -> Option<&SourceFile> {
         self.files.get(id.0 as usize)

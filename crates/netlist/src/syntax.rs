@@ -3,11 +3,24 @@
 //! Supported: named structs `Name(a: 1)`, unnamed structs `(a: 1)`, tuples `(1, 2)` / `Name(1)`,
 //! maps `{k: v}`, lists `[..]`, strings with escapes and raw strings, numbers, bools, identifiers,
 //! `Some(..)` / `None`, line and block comments (nested), trailing commas.
+//!
+//! The tree borrows the source text: identifiers, field names and strings without escapes are
+//! slices of it, so a large generated file is parsed without one allocation per token (that
+//! allocation volume, and freeing it again, dominated loading).
+//!
+//! The parser also tells whether the file is *plain* ([`Parsed::plain`]): written only with
+//! constructs on which it and the `ron` crate provably agree. The loader skips the `ron`
+//! cross-check for large plain files (see `load.rs`).
 
 use crate::span::{FileId, Span};
+use std::borrow::Cow;
 
 /// Maximum nesting depth accepted (deeper input is a syntax error, never a stack overflow).
 const MAX_DEPTH: usize = 100;
+
+/// Deeper nesting makes a file not plain: `ron`'s own recursion limit (128 levels, counted
+/// differently) is then out of reach by a wide margin.
+const PLAIN_DEPTH: usize = 32;
 
 /// A syntax error: message and span.
 #[derive(Clone, Debug)]
@@ -20,36 +33,36 @@ pub(crate) struct SyntaxError {
 
 /// A parsed value with its span.
 #[derive(Clone, Debug)]
-pub(crate) struct SVal {
-    pub kind: SKind,
+pub(crate) struct SVal<'a> {
+    pub kind: SKind<'a>,
     pub span: Span,
 }
 
 /// A struct field `name: value`.
 #[derive(Clone, Debug)]
-pub(crate) struct SField {
-    pub name: String,
+pub(crate) struct SField<'a> {
+    pub name: &'a str,
     pub name_span: Span,
-    pub value: SVal,
+    pub value: SVal<'a>,
 }
 
 #[derive(Clone, Debug)]
-pub(crate) enum SKind {
+pub(crate) enum SKind<'a> {
     Num(f64),
     Bool(bool),
-    /// Decoded string content.
-    Str(String),
+    /// Decoded string content (borrowed from the source unless it had escapes).
+    Str(Cow<'a, str>),
     /// Bare identifier (unit struct / enum variant / `None`).
-    Ident(String),
-    List(Vec<SVal>),
+    Ident(&'a str),
+    List(Vec<SVal<'a>>),
     /// `(a, b)` or `Name(a, b)`.
-    Tuple(Option<(String, Span)>, Vec<SVal>),
+    Tuple(Option<(&'a str, Span)>, Vec<SVal<'a>>),
     /// `(a: 1)` or `Name(a: 1)`; `()` is an unnamed struct with no fields.
-    Struct(Option<(String, Span)>, Vec<SField>),
-    Map(Vec<(SVal, SVal)>),
+    Struct(Option<(&'a str, Span)>, Vec<SField<'a>>),
+    Map(Vec<(SVal<'a>, SVal<'a>)>),
 }
 
-impl SKind {
+impl SKind<'_> {
     /// Human description used in "expected X, found Y" messages.
     pub fn describe(&self) -> &'static str {
         match self {
@@ -65,8 +78,23 @@ impl SKind {
     }
 }
 
+/// The result of [`parse`].
+pub(crate) struct Parsed<'a> {
+    /// The root value.
+    pub value: SVal<'a>,
+    /// True if the file uses only the plain subset of the syntax, which `ron` accepts whenever
+    /// this parser does: whitespace ` `, `\t`, `\n`, `\r` and no comments; strings with only the
+    /// escapes `\\ \" \n \t \r` and no control characters; numbers `-?D(.D)?([eE][+-]?D)?` (at
+    /// most 18 integer digits when there is no fraction or exponent); maps with string keys;
+    /// lists; structs with at least one field, named or not; `Some(x)`; `None`; `true`/`false`;
+    /// no raw strings or raw identifiers, no other tuples or bare identifiers, no field or struct
+    /// named like a `ron` keyword, no space between a struct name and its `(`, nesting at most
+    /// [`PLAIN_DEPTH`] levels.
+    pub plain: bool,
+}
+
 #[derive(Clone, Debug, PartialEq)]
-enum Tok {
+enum Tok<'a> {
     LParen,
     RParen,
     LBracket,
@@ -75,8 +103,8 @@ enum Tok {
     RBrace,
     Colon,
     Comma,
-    Ident(String),
-    Str(String),
+    Ident(&'a str),
+    Str(Cow<'a, str>),
     Num(f64),
     Eof,
 }
@@ -102,6 +130,8 @@ struct Lexer<'a> {
     src: &'a str,
     pos: usize,
     file: FileId,
+    /// Cleared by the first token outside the plain subset (see [`Parsed::plain`]).
+    plain: bool,
 }
 
 fn is_ident_start(c: char) -> bool {
@@ -109,6 +139,61 @@ fn is_ident_start(c: char) -> bool {
 }
 fn is_ident_char(c: char) -> bool {
     c.is_ascii_alphanumeric() || c == '_'
+}
+
+/// Identifiers `ron` gives a meaning of its own (values, or the `f32`/`f64` forms of them).
+fn is_ron_keyword(s: &str) -> bool {
+    matches!(
+        s,
+        "true"
+            | "false"
+            | "Some"
+            | "None"
+            | "inf"
+            | "inff32"
+            | "inff64"
+            | "NaN"
+            | "NaNf32"
+            | "NaNf64"
+    )
+}
+
+/// True for a number literal both parsers read the same way: `-?D(.D)?([eE][+-]?D)?` with `D` a
+/// run of decimal digits; an integer (no fraction, no exponent) has at most 18 digits so that
+/// `ron` reads it as an in-range integer.
+fn is_plain_number(s: &str) -> bool {
+    let b = s.as_bytes();
+    let mut i = usize::from(b.first() == Some(&b'-'));
+    let digits = |i: &mut usize| {
+        let s = *i;
+        while *i < b.len() && b[*i].is_ascii_digit() {
+            *i += 1;
+        }
+        *i - s
+    };
+    let int = digits(&mut i);
+    if int == 0 {
+        return false;
+    }
+    let mut integer = true;
+    if i < b.len() && b[i] == b'.' {
+        i += 1;
+        if digits(&mut i) == 0 {
+            return false;
+        }
+        integer = false;
+    }
+    if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
+        i += 1;
+        if i < b.len() && (b[i] == b'+' || b[i] == b'-') {
+            i += 1;
+        }
+        if digits(&mut i) == 0 {
+            return false;
+        }
+        integer = false;
+    }
+    i == b.len() && (!integer || int <= 18)
 }
 
 impl<'a> Lexer<'a> {
@@ -121,26 +206,37 @@ impl<'a> Lexer<'a> {
     }
 
     fn peek_char(&self) -> Option<char> {
-        self.src[self.pos..].chars().next()
+        match self.src.as_bytes().get(self.pos) {
+            Some(&b) if b.is_ascii() => Some(b as char),
+            Some(_) => self.src[self.pos..].chars().next(),
+            None => None,
+        }
     }
 
     fn skip_ws(&mut self) -> Result<(), SyntaxError> {
+        let b = self.src.as_bytes();
         loop {
+            // The common whitespace bytes first, without decoding characters.
+            while self.pos < b.len() && matches!(b[self.pos], b' ' | b'\t' | b'\n' | b'\r') {
+                self.pos += 1;
+            }
             let rest = &self.src[self.pos..];
             if let Some(c) = rest.chars().next() {
                 if c.is_whitespace() {
+                    self.plain = false;
                     self.pos += c.len_utf8();
                     continue;
                 }
             }
             if rest.starts_with("//") {
+                self.plain = false;
                 self.pos += rest.find('\n').unwrap_or(rest.len());
                 continue;
             }
             if rest.starts_with("/*") {
+                self.plain = false;
                 let start = self.pos;
                 let mut depth = 0usize;
-                let b = self.src.as_bytes();
                 loop {
                     if self.pos + 1 >= b.len() {
                         return Err(self.err("unterminated block comment", start, start + 2));
@@ -168,13 +264,13 @@ impl<'a> Lexer<'a> {
         }
     }
 
-    fn next(&mut self) -> Result<(Tok, Span), SyntaxError> {
+    fn next(&mut self) -> Result<(Tok<'a>, Span), SyntaxError> {
         self.skip_ws()?;
         let start = self.pos;
         let Some(c) = self.peek_char() else {
             return Ok((Tok::Eof, Span::new(self.file, start, start)));
         };
-        let single = |t: Tok, l: &mut Self| {
+        let single = |t: Tok<'a>, l: &mut Self| {
             l.pos += 1;
             Ok((t, Span::new(l.file, start, start + 1)))
         };
@@ -197,17 +293,15 @@ impl<'a> Lexer<'a> {
             c if c.is_ascii_digit() || c == '-' || c == '+' || c == '.' => self.number(start),
             c if is_ident_start(c) => {
                 if self.src[start..].starts_with("r#") {
+                    self.plain = false;
                     self.pos += 2;
                 }
                 let id_start = self.pos;
-                while let Some(c) = self.peek_char() {
-                    if is_ident_char(c) {
-                        self.pos += 1;
-                    } else {
-                        break;
-                    }
+                let b = self.src.as_bytes();
+                while self.pos < b.len() && is_ident_char(b[self.pos] as char) {
+                    self.pos += 1;
                 }
-                let s = self.src[id_start..self.pos].to_string();
+                let s = &self.src[id_start..self.pos];
                 if s.is_empty() {
                     return Err(self.err("expected an identifier after `r#`", start, self.pos));
                 }
@@ -226,9 +320,29 @@ impl<'a> Lexer<'a> {
         }
     }
 
-    fn string(&mut self, start: usize) -> Result<(Tok, Span), SyntaxError> {
+    fn string(&mut self, start: usize) -> Result<(Tok<'a>, Span), SyntaxError> {
         self.pos += 1;
-        let mut out = String::new();
+        // Fast path: up to the closing quote without escapes, the content is a slice.
+        let b = self.src.as_bytes();
+        let content = self.pos;
+        while self.pos < b.len() && b[self.pos] != b'"' && b[self.pos] != b'\\' {
+            if b[self.pos] < 0x20 {
+                self.plain = false;
+            }
+            self.pos += 1;
+        }
+        if self.pos >= b.len() {
+            return Err(self.err("unterminated string", start, start + 1));
+        }
+        if b[self.pos] == b'"' {
+            let s = &self.src[content..self.pos];
+            self.pos += 1;
+            return Ok((
+                Tok::Str(Cow::Borrowed(s)),
+                Span::new(self.file, start, self.pos),
+            ));
+        }
+        let mut out = String::from(&self.src[content..self.pos]);
         loop {
             let Some(c) = self.peek_char() else {
                 return Err(self.err("unterminated string", start, start + 1));
@@ -236,7 +350,10 @@ impl<'a> Lexer<'a> {
             match c {
                 '"' => {
                     self.pos += 1;
-                    return Ok((Tok::Str(out), Span::new(self.file, start, self.pos)));
+                    return Ok((
+                        Tok::Str(Cow::Owned(out)),
+                        Span::new(self.file, start, self.pos),
+                    ));
                 }
                 '\\' => {
                     let esc = self.pos;
@@ -245,6 +362,9 @@ impl<'a> Lexer<'a> {
                         return Err(self.err("unterminated string", start, start + 1));
                     };
                     self.pos += e.len_utf8();
+                    if !matches!(e, 'n' | 't' | 'r' | '\\' | '"') {
+                        self.plain = false;
+                    }
                     match e {
                         'n' => out.push('\n'),
                         't' => out.push('\t'),
@@ -310,6 +430,9 @@ impl<'a> Lexer<'a> {
                     }
                 }
                 c => {
+                    if (c as u32) < 0x20 {
+                        self.plain = false;
+                    }
                     out.push(c);
                     self.pos += c.len_utf8();
                 }
@@ -317,7 +440,8 @@ impl<'a> Lexer<'a> {
         }
     }
 
-    fn raw_string(&mut self, start: usize) -> Result<(Tok, Span), SyntaxError> {
+    fn raw_string(&mut self, start: usize) -> Result<(Tok<'a>, Span), SyntaxError> {
+        self.plain = false;
         self.pos += 1;
         let hashes = self.src[self.pos..]
             .bytes()
@@ -331,15 +455,18 @@ impl<'a> Lexer<'a> {
         let close = format!("\"{}", "#".repeat(hashes));
         match self.src[self.pos..].find(&close) {
             Some(e) => {
-                let s = self.src[self.pos..self.pos + e].to_string();
+                let s = &self.src[self.pos..self.pos + e];
                 self.pos += e + close.len();
-                Ok((Tok::Str(s), Span::new(self.file, start, self.pos)))
+                Ok((
+                    Tok::Str(Cow::Borrowed(s)),
+                    Span::new(self.file, start, self.pos),
+                ))
             }
             None => Err(self.err("unterminated raw string", start, start + 1)),
         }
     }
 
-    fn number(&mut self, start: usize) -> Result<(Tok, Span), SyntaxError> {
+    fn number(&mut self, start: usize) -> Result<(Tok<'a>, Span), SyntaxError> {
         let b = self.src.as_bytes();
         let mut i = start;
         if i < b.len() && (b[i] == b'-' || b[i] == b'+') {
@@ -350,6 +477,7 @@ impl<'a> Lexer<'a> {
             if self.src[i..].starts_with(word) {
                 let end = i + word.len();
                 if !self.src[end..].chars().next().is_some_and(is_ident_char) {
+                    self.plain = false;
                     self.pos = end;
                     let neg = b[start] == b'-';
                     let v = if word == "inf" {
@@ -376,7 +504,15 @@ impl<'a> Lexer<'a> {
             i += 1;
         }
         self.pos = i;
-        let text: String = self.src[start..i].chars().filter(|&c| c != '_').collect();
+        let lit = &self.src[start..i];
+        if !is_plain_number(lit) {
+            self.plain = false;
+        }
+        let text: Cow<str> = if lit.contains('_') {
+            Cow::Owned(lit.chars().filter(|&c| c != '_').collect())
+        } else {
+            Cow::Borrowed(lit)
+        };
         let span = Span::new(self.file, start, i);
         if i == body {
             return Err(self.err("expected a number", start, (start + 1).min(b.len())));
@@ -409,14 +545,14 @@ impl<'a> Lexer<'a> {
 /// Parser over the token stream with one token of lookahead (plus a second for struct detection).
 struct Parser<'a> {
     lex: Lexer<'a>,
-    tok: Tok,
+    tok: Tok<'a>,
     span: Span,
     /// End offset of the previously consumed token.
     prev_end: usize,
 }
 
 impl<'a> Parser<'a> {
-    fn bump(&mut self) -> Result<(Tok, Span), SyntaxError> {
+    fn bump(&mut self) -> Result<(Tok<'a>, Span), SyntaxError> {
         let next = self.lex.next()?;
         self.prev_end = self.span.end;
         Ok((
@@ -460,11 +596,12 @@ impl<'a> Parser<'a> {
             src: self.lex.src,
             pos: self.lex.pos,
             file: self.lex.file,
+            plain: true,
         };
         matches!(l.next(), Ok((Tok::Colon, _)))
     }
 
-    fn value(&mut self, depth: usize) -> Result<SVal, SyntaxError> {
+    fn value(&mut self, depth: usize) -> Result<SVal<'a>, SyntaxError> {
         if depth > MAX_DEPTH {
             return Err(SyntaxError {
                 msg: format!("nesting deeper than {MAX_DEPTH} levels"),
@@ -472,61 +609,14 @@ impl<'a> Parser<'a> {
                 help: None,
             });
         }
+        if depth > PLAIN_DEPTH {
+            self.lex.plain = false;
+        }
         let start = self.span;
-        match self.tok.clone() {
-            Tok::Num(v) => {
-                self.bump()?;
-                Ok(SVal {
-                    kind: SKind::Num(v),
-                    span: start,
-                })
-            }
-            Tok::Str(s) => {
-                self.bump()?;
-                Ok(SVal {
-                    kind: SKind::Str(s),
-                    span: start,
-                })
-            }
-            Tok::Ident(id) => {
-                self.bump()?;
-                match id.as_str() {
-                    "true" => {
-                        return Ok(SVal {
-                            kind: SKind::Bool(true),
-                            span: start,
-                        })
-                    }
-                    "false" => {
-                        return Ok(SVal {
-                            kind: SKind::Bool(false),
-                            span: start,
-                        })
-                    }
-                    "inf" => {
-                        return Ok(SVal {
-                            kind: SKind::Num(f64::INFINITY),
-                            span: start,
-                        })
-                    }
-                    "NaN" => {
-                        return Ok(SVal {
-                            kind: SKind::Num(f64::NAN),
-                            span: start,
-                        })
-                    }
-                    _ => {}
-                }
-                if self.tok == Tok::LParen {
-                    self.paren(Some((id, start)), start, depth)
-                } else {
-                    Ok(SVal {
-                        kind: SKind::Ident(id),
-                        span: start,
-                    })
-                }
-            }
-            Tok::LParen => self.paren(None, start, depth),
+        let atom = |kind| Ok(SVal { kind, span: start });
+        match self.tok {
+            Tok::Num(_) | Tok::Str(_) | Tok::Ident(_) => {}
+            Tok::LParen => return self.paren(None, start, depth),
             Tok::LBracket => {
                 self.bump()?;
                 let mut items = Vec::new();
@@ -539,16 +629,19 @@ impl<'a> Parser<'a> {
                     }
                 }
                 let end = self.bump()?.1;
-                Ok(SVal {
+                return Ok(SVal {
                     kind: SKind::List(items),
                     span: Span::new(start.file, start.start, end.end),
-                })
+                });
             }
             Tok::LBrace => {
                 self.bump()?;
                 let mut items = Vec::new();
                 while self.tok != Tok::RBrace {
                     let k = self.value(depth + 1)?;
+                    if !matches!(k.kind, SKind::Str(_)) {
+                        self.lex.plain = false;
+                    }
                     self.expect(Tok::Colon, "`:` after map key")?;
                     let v = self.value(depth + 1)?;
                     items.push((k, v));
@@ -559,30 +652,68 @@ impl<'a> Parser<'a> {
                     }
                 }
                 let end = self.bump()?.1;
-                Ok(SVal {
+                return Ok(SVal {
                     kind: SKind::Map(items),
                     span: Span::new(start.file, start.start, end.end),
-                })
+                });
             }
-            _ => Err(self.unexpected("a value")),
+            _ => return Err(self.unexpected("a value")),
+        }
+        match self.bump()?.0 {
+            Tok::Num(v) => atom(SKind::Num(v)),
+            Tok::Str(s) => atom(SKind::Str(s)),
+            Tok::Ident(id) => {
+                match id {
+                    "true" => return atom(SKind::Bool(true)),
+                    "false" => return atom(SKind::Bool(false)),
+                    "inf" => {
+                        self.lex.plain = false;
+                        return atom(SKind::Num(f64::INFINITY));
+                    }
+                    "NaN" => {
+                        self.lex.plain = false;
+                        return atom(SKind::Num(f64::NAN));
+                    }
+                    _ => {}
+                }
+                if self.tok == Tok::LParen {
+                    if self.span.start != start.end || (is_ron_keyword(id) && id != "Some") {
+                        self.lex.plain = false;
+                    }
+                    self.paren(Some((id, start)), start, depth)
+                } else {
+                    if id != "None" {
+                        self.lex.plain = false;
+                    }
+                    atom(SKind::Ident(id))
+                }
+            }
+            _ => unreachable!("checked above"),
         }
     }
 
     fn paren(
         &mut self,
-        name: Option<(String, Span)>,
+        name: Option<(&'a str, Span)>,
         start: Span,
         depth: usize,
-    ) -> Result<SVal, SyntaxError> {
+    ) -> Result<SVal<'a>, SyntaxError> {
         self.expect(Tok::LParen, "`(`")?;
         let is_struct = self.tok == Tok::RParen
             || (matches!(self.tok, Tok::Ident(_)) && self.second_is_colon());
+        let is_some = matches!(name, Some(("Some", _)));
         if is_struct {
+            if self.tok == Tok::RParen || is_some {
+                self.lex.plain = false;
+            }
             let mut fields = Vec::new();
             while self.tok != Tok::RParen {
-                let Tok::Ident(fname) = self.tok.clone() else {
+                let Tok::Ident(fname) = self.tok else {
                     return Err(self.unexpected("a field name"));
                 };
+                if is_ron_keyword(fname) {
+                    self.lex.plain = false;
+                }
                 let (_, name_span) = self.bump()?;
                 self.expect(Tok::Colon, "`:` after field name")?;
                 let value = self.value(depth + 1)?;
@@ -604,13 +735,19 @@ impl<'a> Parser<'a> {
             })
         } else {
             let mut items = Vec::new();
+            let mut trailing_comma = false;
             while self.tok != Tok::RParen {
                 items.push(self.value(depth + 1)?);
+                trailing_comma = self.tok == Tok::Comma;
                 if self.tok == Tok::Comma {
                     self.bump()?;
                 } else if self.tok != Tok::RParen {
                     return Err(self.unexpected("`,` or `)`"));
                 }
+            }
+            // Only `Some(x)` is a tuple `ron` reads like this parser (as an option).
+            if !is_some || items.len() != 1 || trailing_comma {
+                self.lex.plain = false;
             }
             let end = self.bump()?.1;
             Ok(SVal {
@@ -622,8 +759,13 @@ impl<'a> Parser<'a> {
 }
 
 /// Parses a whole file into one value.
-pub(crate) fn parse(src: &str, file: FileId) -> Result<SVal, SyntaxError> {
-    let mut lex = Lexer { src, pos: 0, file };
+pub(crate) fn parse(src: &str, file: FileId) -> Result<Parsed<'_>, SyntaxError> {
+    let mut lex = Lexer {
+        src,
+        pos: 0,
+        file,
+        plain: true,
+    };
     // Skip a leading `#![enable(...)]` extension attribute line is not supported: report it.
     let (tok, span) = lex.next()?;
     let mut p = Parser {
@@ -636,5 +778,256 @@ pub(crate) fn parse(src: &str, file: FileId) -> Result<SVal, SyntaxError> {
     if p.tok != Tok::Eof {
         return Err(p.unexpected("end of file"));
     }
-    Ok(v)
+    Ok(Parsed {
+        value: v,
+        plain: p.lex.plain,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plain(src: &str) -> bool {
+        parse(src, FileId(0)).expect("parses").plain
+    }
+
+    #[test]
+    fn plain_numbers() {
+        for ok in [
+            "0",
+            "-1",
+            "10.5",
+            "1e5",
+            "1E-3",
+            "-0.0",
+            "2.5e+10",
+            "123456789012345678",
+        ] {
+            assert!(is_plain_number(ok), "{ok}");
+        }
+        for not in [
+            "",
+            "-",
+            "+1",
+            ".5",
+            "1.",
+            "1e",
+            "1_0",
+            "0x1F",
+            "1.0f32",
+            "1234567890123456789",
+            "1e+",
+            "--1",
+        ] {
+            assert!(!is_plain_number(not), "{not}");
+        }
+    }
+
+    #[test]
+    fn plain_subset() {
+        assert!(plain(
+            "Model(doc: \"a \\\"b\\\" \\n\", components: { \"x\": (type: \"T\", v: Some(1.5), w: None, b: true) }, l: [[1, 2], []],)"
+        ));
+        for not in [
+            "Model(a: 1) // c",
+            "/* c */ Model(a: 1)",
+            "Model(a:\u{a0}1)",
+            "Model(a: \"\\x41\")",
+            "Model(a: \"tab\there\")",
+            "Model(a: r\"raw\")",
+            "Model(r#a: 1)",
+            "Model(a: +1)",
+            "Model(a: inf)",
+            "Model(a: Foo)",
+            "Model(a: (1, 2))",
+            "Model(a: Foo(1))",
+            "Model(a: Some(1, 2))",
+            "Model(a: Some(1,))",
+            "Model(a: Some(x: 1))",
+            "Model(a: ())",
+            "Model()",
+            "Model (a: 1)",
+            "Model(None: 1)",
+            "Model(a: { b: 1 })",
+        ] {
+            assert!(!plain(not), "{not}");
+        }
+        let deep = format!("{}1{}", "[".repeat(40), "]".repeat(40));
+        assert!(!plain(&deep));
+        let shallow = format!("{}1{}", "[".repeat(20), "]".repeat(20));
+        assert!(plain(&shallow));
+    }
+
+    #[test]
+    fn strings_borrow_unless_escaped() {
+        let p = parse("[\"abc\", \"a\\nb\"]", FileId(0)).unwrap();
+        let SKind::List(items) = p.value.kind else {
+            panic!()
+        };
+        assert!(matches!(&items[0].kind, SKind::Str(Cow::Borrowed("abc"))));
+        assert!(matches!(&items[1].kind, SKind::Str(Cow::Owned(s)) if s == "a\nb"));
+    }
+
+    /// xorshift64*: a deterministic generator for the randomized tests.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        }
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() % n as u64) as usize
+        }
+        fn pick<'s>(&mut self, xs: &[&'s str]) -> &'s str {
+            xs[self.below(xs.len())]
+        }
+    }
+
+    const WS: &[&str] = &["", "", " ", "\n", "\t", "\r\n", "  "];
+    const ATOMS: &[&str] = &[
+        "0",
+        "-1",
+        "10.5",
+        "1e5",
+        "2.5E-3",
+        "123456789012345678",
+        "\"\"",
+        "\"abc\"",
+        "\"a \\\"q\\\" \\\\ \\n\\t\\r\"",
+        "\"\u{e9}\u{1F600}\"",
+        "true",
+        "false",
+        "None",
+    ];
+    const NAMES: &[&str] = &["a", "type", "Model", "_x", "b2", "params"];
+
+    /// A random document in (mostly) the plain subset.
+    fn doc(r: &mut Rng, depth: usize, out: &mut String) {
+        out.push_str(r.pick(WS));
+        let kind = if depth > 4 { 0 } else { r.below(6) };
+        match kind {
+            0 => out.push_str(r.pick(ATOMS)),
+            1 | 2 => {
+                if kind == 2 {
+                    out.push_str(r.pick(NAMES));
+                }
+                out.push('(');
+                for i in 0..1 + r.below(3) {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    out.push_str(r.pick(WS));
+                    out.push_str(r.pick(NAMES));
+                    out.push_str(r.pick(WS));
+                    out.push(':');
+                    doc(r, depth + 1, out);
+                }
+                if r.below(2) == 0 {
+                    out.push(',');
+                }
+                out.push_str(r.pick(WS));
+                out.push(')');
+            }
+            3 => {
+                out.push('[');
+                let n = r.below(4);
+                for i in 0..n {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    doc(r, depth + 1, out);
+                }
+                if n > 0 && r.below(2) == 0 {
+                    out.push(',');
+                }
+                out.push(']');
+            }
+            4 => {
+                out.push('{');
+                let n = r.below(3);
+                for i in 0..n {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    out.push_str(r.pick(WS));
+                    out.push_str(&format!("\"k{}\"", r.below(3)));
+                    out.push(':');
+                    doc(r, depth + 1, out);
+                }
+                if n > 0 && r.below(2) == 0 {
+                    out.push(',');
+                }
+                out.push('}');
+            }
+            _ => {
+                out.push_str("Some(");
+                doc(r, depth + 1, out);
+                out.push(')');
+            }
+        }
+        out.push_str(r.pick(WS));
+    }
+
+    /// Small random edits: deletions, duplications and insertions of syntax pieces.
+    fn mutate(r: &mut Rng, s: &str) -> String {
+        const PIECES: &[&str] = &[
+            "(", ")", "[", "]", "{", "}", ":", ",", "\"", "\\", "-", ".", "e", "_", "1", "a",
+            "Some(", "None", "inf", "()", " ", "\n", "'", "#", "r", "b", "+", "..",
+        ];
+        let mut c: Vec<char> = s.chars().collect();
+        for _ in 0..1 + r.below(3) {
+            let at = r.below(c.len() + 1);
+            match r.below(3) {
+                0 if at < c.len() => {
+                    c.remove(at);
+                }
+                1 if at < c.len() => {
+                    let ch = c[at];
+                    c.insert(at, ch);
+                }
+                _ => {
+                    for (k, ch) in r.pick(PIECES).chars().enumerate() {
+                        c.insert(at + k, ch);
+                    }
+                }
+            }
+        }
+        c.into_iter().collect()
+    }
+
+    /// The property that lets the loader skip `ron` for large plain files: whenever this parser
+    /// accepts a text and finds it plain, `ron` accepts it as well.
+    #[test]
+    fn plain_files_are_accepted_by_ron() {
+        let mut r = Rng(0x2545_F491_4F6C_DD1D);
+        let (mut plain_docs, mut plain_mutants) = (0, 0);
+        for _ in 0..20_000 {
+            let mut d = String::new();
+            doc(&mut r, 0, &mut d);
+            for text in [d.clone(), mutate(&mut r, &d)] {
+                let Ok(p) = parse(&text, FileId(0)) else {
+                    continue;
+                };
+                if !p.plain {
+                    continue;
+                }
+                if text == d {
+                    plain_docs += 1;
+                } else {
+                    plain_mutants += 1;
+                }
+                if let Err(e) = ron::from_str::<serde::de::IgnoredAny>(&text) {
+                    panic!("plain text rejected by ron: {e}\n{text}");
+                }
+            }
+        }
+        // The generator must actually exercise the property.
+        assert!(
+            plain_docs > 15_000 && plain_mutants > 1_000,
+            "{plain_docs} {plain_mutants}"
+        );
+    }
 }

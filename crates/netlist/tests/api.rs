@@ -354,3 +354,38 @@ fn escapes_accepted_by_both_parsers() {
     let n = ok("Model(doc: r##\"a \"# b\"##)");
     assert_eq!(n.root_file().doc.as_ref().unwrap().value, "a \"# b");
 }
+
+/// A large generated-style model (over the size above which plain files skip the `ron` pass).
+fn large_model(extra: &str) -> String {
+    let mut s = String::from("Model(\n    components: {\n");
+    for i in 0..12_000 {
+        s.push_str(&format!(
+            "        \"M{i}\": (type: \"ThermalMass\", params: {{ \"C\": 1000.0 }}, start: {{ \"T\": 350.0 }}, fixed: [\"T\"]),\n"
+        ));
+    }
+    s.push_str("    },\n    connections: [\n");
+    for i in 1..12_000 {
+        s.push_str(&format!("        [\"M{}.port\", \"M{i}.port\"],\n", i - 1));
+    }
+    s.push_str(extra);
+    s.push_str("    ],\n)\n");
+    assert!(s.len() > 1 << 20);
+    s
+}
+
+#[test]
+fn large_plain_file_loads() {
+    let n = ok(&large_model(""));
+    assert_eq!(n.root_file().components.len(), 12_000);
+    assert_eq!(n.root_file().connections.len(), 11_999);
+}
+
+#[test]
+fn large_file_outside_the_plain_subset_is_still_checked_by_ron() {
+    // Our parser takes U+00A0 as whitespace, ron does not: ron's verdict must still be reported.
+    let (_, d) = errs(&large_model("        [\"M0.port\",\u{a0}\"M2.port\"],\n"));
+    assert_eq!(codes_of(&d), ["E0001"], "{d:?}");
+    // A comment makes the file non-plain but is fine for both.
+    let n = ok(&large_model("        // last\n"));
+    assert_eq!(n.root_file().connections.len(), 11_999);
+}
