@@ -3,8 +3,9 @@
 use crate::diag::{codes, did_you_mean, Code, Diagnostic};
 use crate::schema::*;
 use crate::span::{FileId, Span, Spanned};
-use crate::syntax::{SField, SKind, SVal};
+use crate::syntax::{Opening, SField, SKind, SVal, Sink};
 use rustc_hash::{FxHashMap, FxHashSet};
+use std::borrow::Cow;
 use std::fmt;
 
 /// A lazily formatted description or netlist path (see [`Join`]).
@@ -77,7 +78,9 @@ pub fn is_identifier(s: &str) -> bool {
 
 /// Parses a port path `a.b[2].c` into segments, or returns (byte offset, message) of the problem.
 pub fn parse_path(s: &str) -> Result<Vec<PathSegment>, (usize, String)> {
-    let mut segs = Vec::new();
+    // Exact capacity: the netlist keeps these vectors (two segments per connection path is
+    // typical, for which growing by pushes would reserve four).
+    let mut segs = Vec::with_capacity(s.bytes().filter(|&b| b == b'.').count() + 1);
     let b = s.as_bytes();
     let mut i = 0;
     if s.is_empty() {
@@ -565,8 +568,10 @@ impl<'a> Ctx<'a> {
 
     // ---------------------------------------------------------------------------------------
 
-    pub fn model(&mut self, v: &SVal) -> ModelFile {
-        let mut m = ModelFile::empty(self.file, v.span);
+    /// Converts the root value `v` into a model file; `m` holds what a [`ModelSink`] already
+    /// converted while `v` was parsed (the corresponding fields of `v` are empty).
+    pub fn model(&mut self, v: &SVal, mut m: ModelFile) -> ModelFile {
+        m.span = v.span;
         m.instance_path = self.prefix.clone();
         let Some(fields) = self.fields(v, "the model", "", MODEL_FIELDS, Some("Model")) else {
             return m;
@@ -591,33 +596,14 @@ impl<'a> Ctx<'a> {
                     let entries = self.map(val, "`components`", "");
                     m.components.reserve(entries.len());
                     for (k, cv) in entries {
-                        self.check_ident(&k, "component", k.value.as_str());
-                        if let Some(c) = self.component(k, cv) {
-                            m.components.push(c);
-                        }
+                        self.component_entry(&mut m, k, cv);
                     }
                 }
                 "connections" => {
                     let sets = self.list(val, "`connections`", "connections");
                     m.connections.reserve(sets.len());
-                    for (i, cv) in sets.iter().enumerate() {
-                        let p = Indexed("connections", i);
-                        let before = self.diags.len();
-                        let items = self.list(cv, "a connection set", p);
-                        let mut paths = Vec::with_capacity(items.len());
-                        for pv in items {
-                            if let Some(s) = self.string(pv, "a port path", p) {
-                                paths.push(self.port_path(s, p));
-                            }
-                        }
-                        if self.diags.len() > before {
-                            // already reported; don't also complain that the set is too short
-                            self.bad_conns.push(i);
-                        }
-                        m.connections.push(Connection {
-                            span: cv.span,
-                            paths,
-                        });
+                    for cv in sets {
+                        self.connection_set(&mut m, cv);
                     }
                 }
                 "ports" => {
@@ -657,6 +643,81 @@ impl<'a> Ctx<'a> {
         }
         self.check_model(&m);
         m
+    }
+
+    /// One entry of `components` (its key already checked).
+    fn component_entry(&mut self, m: &mut ModelFile, k: Name, cv: &SVal) {
+        self.check_ident(&k, "component", k.value.as_str());
+        if let Some(c) = self.component(k, cv) {
+            m.components.push(c);
+        }
+    }
+
+    /// One item of `connections`: a connection set.
+    fn connection_set(&mut self, m: &mut ModelFile, cv: &SVal) {
+        let i = m.connections.len();
+        let p = Indexed("connections", i);
+        let before = self.diags.len();
+        let items = self.list(cv, "a connection set", p);
+        let mut paths = Vec::with_capacity(items.len());
+        for pv in items {
+            if let Some(s) = self.string(pv, "a port path", p) {
+                paths.push(self.port_path(s, p));
+            }
+        }
+        if self.diags.len() > before {
+            // already reported; don't also complain that the set is too short
+            self.bad_conns.push(i);
+        }
+        m.connections.push(Connection {
+            span: cv.span,
+            paths,
+        });
+    }
+
+    /// The key check of [`Ctx::map`] for one entry of a streamed map; `first` holds the span of
+    /// the first occurrence of every key accepted so far.
+    fn streamed_key<'t>(
+        &mut self,
+        first: &mut FxHashMap<Cow<'t, str>, Span>,
+        k: SVal<'t>,
+        what: impl Txt,
+        path: impl Txt,
+    ) -> Option<Name> {
+        let span = k.span;
+        let key = match k.kind {
+            SKind::Str(s) => s,
+            SKind::Ident(s) => {
+                self.emit(
+                    codes::WRONG_TYPE,
+                    format!("map keys in {what} must be quoted strings"),
+                    span,
+                    "expected a string",
+                    path,
+                )
+                .hint = Some(format!("write \"{s}\""));
+                return None;
+            }
+            kind => {
+                self.wrong_type(&SVal { kind, span }, "a string key", what, path);
+                return None;
+            }
+        };
+        if let Some(&ps) = first.get(&*key) {
+            self.emit(
+                codes::DUPLICATE_KEY,
+                format!("duplicate key `{key}` in {what}"),
+                span,
+                "duplicate key",
+                join(&path.to_string(), &key),
+            )
+            .labels
+            .push((ps, "first defined here".into()));
+            return None;
+        }
+        let name = Spanned::new(key.to_string(), span);
+        first.insert(key, span);
+        Some(name)
     }
 
     fn component(&mut self, name: Name, v: &SVal) -> Option<Component> {
@@ -1191,6 +1252,80 @@ impl<'a> Ctx<'a> {
             }
             let pp = self.port_path(s.clone(), "steady_state");
             unknown_head(self, &pp, &"steady_state", false);
+        }
+    }
+}
+
+/// Which root field a [`ModelSink`] is receiving.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Streamed {
+    Components,
+    Connections,
+}
+
+/// Converts the `components` entries and `connections` sets of the root struct while they are
+/// parsed (see [`Sink`]), exactly as [`Ctx::model`] would convert them from the tree: only the
+/// first occurrence of each field is streamed, as only that one is converted.
+pub(crate) struct ModelSink<'c, 'a, 't> {
+    ctx: &'c mut Ctx<'a>,
+    model: ModelFile,
+    streaming: Option<Streamed>,
+    seen_components: bool,
+    seen_connections: bool,
+    /// Span of the first occurrence of each component name.
+    keys: FxHashMap<Cow<'t, str>, Span>,
+}
+
+impl<'c, 'a, 't> ModelSink<'c, 'a, 't> {
+    /// A sink converting into `ctx`'s diagnostics.
+    pub fn new(ctx: &'c mut Ctx<'a>) -> Self {
+        let model = ModelFile::empty(ctx.file, Span::default());
+        ModelSink {
+            ctx,
+            model,
+            streaming: None,
+            seen_components: false,
+            seen_connections: false,
+            keys: FxHashMap::default(),
+        }
+    }
+
+    /// The streamed part of the model, for [`Ctx::model`].
+    pub fn into_model(self) -> ModelFile {
+        self.model
+    }
+}
+
+impl<'t> Sink<'t> for ModelSink<'_, '_, 't> {
+    fn stream(&mut self, field: &str, opening: Opening) -> bool {
+        self.streaming = match field {
+            "components" => {
+                let first = !std::mem::replace(&mut self.seen_components, true);
+                (first && opening == Opening::Map).then_some(Streamed::Components)
+            }
+            "connections" => {
+                let first = !std::mem::replace(&mut self.seen_connections, true);
+                (first && opening == Opening::List).then_some(Streamed::Connections)
+            }
+            _ => None,
+        };
+        self.streaming.is_some()
+    }
+
+    fn entry(&mut self, key: SVal<'t>, value: SVal<'t>) {
+        if self.streaming == Some(Streamed::Components) {
+            if let Some(k) = self
+                .ctx
+                .streamed_key(&mut self.keys, key, "`components`", "")
+            {
+                self.ctx.component_entry(&mut self.model, k, &value);
+            }
+        }
+    }
+
+    fn item(&mut self, item: SVal<'t>) {
+        if self.streaming == Some(Streamed::Connections) {
+            self.ctx.connection_set(&mut self.model, &item);
         }
     }
 }

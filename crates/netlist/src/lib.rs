@@ -15,7 +15,9 @@
 //! that our parser accepts and finds *plain* (only constructs on which both parsers agree, as in
 //! generated models) skip the ron pass, which cost as much as our parse. Serde deserialization
 //! alone would give positions only for syntax errors, not spans of values, which semantic errors
-//! need. The value tree borrows the file text, so parsing does not allocate per token.
+//! need. The value tree borrows the file text, so parsing does not allocate per token, and the
+//! entries of the root struct's `components` map and `connections` list are converted while they
+//! are parsed (one entry at a time) instead of first forming one big tree.
 //!
 //! ```no_run
 //! let (netlist, diags) = t2t_netlist::load("models/examples/rc_circuit.ron");

@@ -1,6 +1,6 @@
 //! Loading a model file and its subsystem files.
 
-use crate::convert::Ctx;
+use crate::convert::{Ctx, ModelSink};
 use crate::diag::{codes, did_you_mean, Diagnostic};
 use crate::schema::{Component, ComponentKind, FileIdx, ModelFile, PortPath};
 use crate::span::{FileId, SourceMap, Span};
@@ -260,15 +260,20 @@ impl<'o> Loader<'o> {
         // borrow `text` (the tree points into it), then it moves into the map, without a copy.
         let id = self.sources.next_id();
         let canon = self.canon(path).unwrap_or_else(|| normalize(path));
-        let model = syntax_check(&text, id, &mut self.diags).map(|tree| {
-            let mut ctx = Ctx {
-                src: &text,
-                file: id,
-                prefix: prefix.clone(),
-                diags: Vec::new(),
-                bad_conns: Vec::new(),
-            };
-            let model = ctx.model(&tree);
+        let mut ctx = Ctx {
+            src: &text,
+            file: id,
+            prefix: prefix.clone(),
+            diags: Vec::new(),
+            bad_conns: Vec::new(),
+        };
+        // Components and connections are converted while they are parsed; after a syntax error
+        // that partial conversion (and its diagnostics) is dropped, as if it never happened.
+        let mut sink = ModelSink::new(&mut ctx);
+        let tree = syntax_check(&text, id, &mut self.diags, &mut sink);
+        let streamed = sink.into_model();
+        let model = tree.map(|tree| {
+            let model = ctx.model(&tree, streamed);
             self.diags.append(&mut ctx.diags);
             model
         });
@@ -569,8 +574,9 @@ fn syntax_check<'t>(
     text: &'t str,
     id: FileId,
     diags: &mut Vec<Diagnostic>,
+    sink: &mut dyn syntax::Sink<'t>,
 ) -> Option<syntax::SVal<'t>> {
-    let ours = syntax::parse(text, id);
+    let ours = syntax::parse_with(text, id, Some(sink));
     let trust_ours = matches!(&ours, Ok(p) if p.plain && text.len() >= RON_CHECK_MAX);
     // Validation only: `IgnoredAny` walks the same grammar as `ron::Value` without building a tree.
     let theirs = if trust_ours {
@@ -643,4 +649,59 @@ fn syntax_check<'t>(
 fn _assert_send() {
     fn s<T: Send + Sync>() {}
     s::<Netlist>();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// (model, diagnostics sorted as the loader sorts them) of `text`, converted from the full
+    /// tree or streamed.
+    fn convert(text: &str, stream: bool) -> String {
+        let id = FileId(0);
+        let mut ctx = Ctx {
+            src: text,
+            file: id,
+            prefix: String::new(),
+            diags: Vec::new(),
+            bad_conns: Vec::new(),
+        };
+        let (tree, partial) = if stream {
+            let mut sink = ModelSink::new(&mut ctx);
+            let p = syntax::parse_with(text, id, Some(&mut sink)).expect("parses");
+            (p.value, sink.into_model())
+        } else {
+            let p = syntax::parse(text, id).expect("parses");
+            (p.value, ModelFile::empty(id, Span::default()))
+        };
+        let m = ctx.model(&tree, partial);
+        let mut diags = ctx.diags;
+        diags.sort_by_key(|d| (d.primary.file, d.primary.start));
+        format!("{m:#?}\n{diags:#?}")
+    }
+
+    #[test]
+    fn streamed_conversion_equals_tree_conversion() {
+        for text in [
+            r#"Model(
+                components: { "R1": (type: "R", params: { "R": 1.0, "R": 2 }), "R1": (type: "X"),
+                    a: (type: "Y"), 3: (type: "Z"), "b c": (file: "x.ron", type: "T"),
+                    "C": (type: "C", start: { "v": 1.0 }, fixed: ["v", "w"]) },
+                connections: [["R1.p", "C.p"], ["R1.p", "R1.p"], ["Q.x"], "bad", [1, "R1"], ["C..p", "C.n"]],
+                components: { "D": (type: "Diode") },
+                connections: [["D.p", "D.n"]],
+                foo: 1,
+                ports: { "p": "R1.p", "q": "Nope.x" },
+            )"#,
+            r#"Model(components: Some({ "A": (type: "T"), "A": (type: "U") }),
+                connections: Some([["A.p", "B.q"]]), components: { "B": (type: "T") })"#,
+            r#"Thing(doc: "x", components: { "A": (type: "T") }, connections: [["A.p", "A.q"]])"#,
+            r#"(components: { "A": (type: "T"), "A": (typ: "T"), "\u{e9}\n": (type: "T") },
+                connections: [], steady_state: ["A", "Z.x"])"#,
+            r#"Model(connections: [["x.p", "y.p"]], components: {}, components: { "x": (type: "T") })"#,
+            r#"[Model(components: { "A": (type: "T") })]"#,
+        ] {
+            assert_eq!(convert(text, false), convert(text, true), "{text}");
+        }
+    }
 }

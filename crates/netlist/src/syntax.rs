@@ -93,6 +93,33 @@ pub(crate) struct Parsed<'a> {
     pub plain: bool,
 }
 
+/// How the value of a field of the root struct begins (see [`Sink::stream`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Opening {
+    /// `{`: a map.
+    Map,
+    /// `[`: a list.
+    List,
+    /// Anything else.
+    Other,
+}
+
+/// Takes the entries of large collections of the root struct while they are parsed, so that
+/// they are converted one by one and never form one big tree (whose memory, allocation and
+/// freeing dominated loading generated models).
+///
+/// A streamed field appears in the returned tree as an empty map or list with the span of the
+/// whole collection. On a syntax error the tree is not returned; the sink must then be discarded.
+pub(crate) trait Sink<'a> {
+    /// Called for every field of the root struct, in order, after its `:`; returns whether to
+    /// stream its value (only a map or a list can be streamed).
+    fn stream(&mut self, field: &str, opening: Opening) -> bool;
+    /// One `key: value` entry of the streamed map.
+    fn entry(&mut self, key: SVal<'a>, value: SVal<'a>);
+    /// One item of the streamed list.
+    fn item(&mut self, item: SVal<'a>);
+}
+
 #[derive(Clone, Debug, PartialEq)]
 enum Tok<'a> {
     LParen,
@@ -543,15 +570,17 @@ impl<'a> Lexer<'a> {
 }
 
 /// Parser over the token stream with one token of lookahead (plus a second for struct detection).
-struct Parser<'a> {
+struct Parser<'a, 's> {
     lex: Lexer<'a>,
     tok: Tok<'a>,
     span: Span,
     /// End offset of the previously consumed token.
     prev_end: usize,
+    /// Receiver of the root struct's streamed collections.
+    sink: Option<&'s mut dyn Sink<'a>>,
 }
 
-impl<'a> Parser<'a> {
+impl<'a> Parser<'a, '_> {
     fn bump(&mut self) -> Result<(Tok<'a>, Span), SyntaxError> {
         let next = self.lex.next()?;
         self.prev_end = self.span.end;
@@ -692,6 +721,62 @@ impl<'a> Parser<'a> {
         }
     }
 
+    /// The value of field `fname` of the root struct: streamed to the sink if it wants it.
+    fn root_field(&mut self, fname: &str, depth: usize) -> Result<SVal<'a>, SyntaxError> {
+        let opening = match self.tok {
+            Tok::LBrace => Opening::Map,
+            Tok::LBracket => Opening::List,
+            _ => Opening::Other,
+        };
+        let Some(sink) = self.sink.as_mut() else {
+            return self.value(depth);
+        };
+        // The sink sees every field (it streams only first occurrences), then decides.
+        if !sink.stream(fname, opening) || opening == Opening::Other {
+            return self.value(depth);
+        }
+        // As in `value`, but each entry goes to the sink instead of into the tree.
+        let start = self.span;
+        self.bump()?;
+        let kind = if opening == Opening::Map {
+            while self.tok != Tok::RBrace {
+                let k = self.value(depth + 1)?;
+                if !matches!(k.kind, SKind::Str(_)) {
+                    self.lex.plain = false;
+                }
+                self.expect(Tok::Colon, "`:` after map key")?;
+                let v = self.value(depth + 1)?;
+                if let Some(sink) = self.sink.as_mut() {
+                    sink.entry(k, v);
+                }
+                if self.tok == Tok::Comma {
+                    self.bump()?;
+                } else if self.tok != Tok::RBrace {
+                    return Err(self.unexpected("`,` or `}`"));
+                }
+            }
+            SKind::Map(Vec::new())
+        } else {
+            while self.tok != Tok::RBracket {
+                let item = self.value(depth + 1)?;
+                if let Some(sink) = self.sink.as_mut() {
+                    sink.item(item);
+                }
+                if self.tok == Tok::Comma {
+                    self.bump()?;
+                } else if self.tok != Tok::RBracket {
+                    return Err(self.unexpected("`,` or `]`"));
+                }
+            }
+            SKind::List(Vec::new())
+        };
+        let end = self.bump()?.1;
+        Ok(SVal {
+            kind,
+            span: Span::new(start.file, start.start, end.end),
+        })
+    }
+
     fn paren(
         &mut self,
         name: Option<(&'a str, Span)>,
@@ -716,7 +801,11 @@ impl<'a> Parser<'a> {
                 }
                 let (_, name_span) = self.bump()?;
                 self.expect(Tok::Colon, "`:` after field name")?;
-                let value = self.value(depth + 1)?;
+                let value = if depth == 0 && self.sink.is_some() {
+                    self.root_field(fname, depth + 1)?
+                } else {
+                    self.value(depth + 1)?
+                };
                 fields.push(SField {
                     name: fname,
                     name_span,
@@ -759,7 +848,17 @@ impl<'a> Parser<'a> {
 }
 
 /// Parses a whole file into one value.
+#[cfg(test)]
 pub(crate) fn parse(src: &str, file: FileId) -> Result<Parsed<'_>, SyntaxError> {
+    parse_with(src, file, None)
+}
+
+/// Parses a whole file into one value, streaming collections of the root struct to `sink`.
+pub(crate) fn parse_with<'a>(
+    src: &'a str,
+    file: FileId,
+    sink: Option<&mut dyn Sink<'a>>,
+) -> Result<Parsed<'a>, SyntaxError> {
     let mut lex = Lexer {
         src,
         pos: 0,
@@ -773,6 +872,7 @@ pub(crate) fn parse(src: &str, file: FileId) -> Result<Parsed<'_>, SyntaxError> 
         tok,
         span,
         prev_end: 0,
+        sink,
     };
     let v = p.value(0)?;
     if p.tok != Tok::Eof {
