@@ -78,6 +78,49 @@ fn priority(s: StateSelect) -> st::StatePriority {
     }
 }
 
+/// No entry in a dense table indexed by symbol or variable.
+const NONE: u32 = u32::MAX;
+
+/// The variable of symbol `s` in the dense table `var_of` (grown on demand: symbols are created
+/// while the analysis runs).
+fn var_lookup(var_of: &[u32], s: SymId) -> Option<u32> {
+    var_of.get(s.0 as usize).copied().filter(|&v| v != NONE)
+}
+
+/// Records `v` as the variable of `s`.
+fn set_var(var_of: &mut Vec<u32>, s: SymId, v: u32) {
+    let i = s.0 as usize;
+    if var_of.len() <= i {
+        var_of.resize(i + 1, NONE);
+    }
+    var_of[i] = v;
+}
+
+/// The variable of `s`, made the next variable (pushed on `var_sym`) if it has none yet.
+fn var_index(var_of: &mut Vec<u32>, var_sym: &mut Vec<SymId>, s: SymId) -> u32 {
+    if let Some(v) = var_lookup(var_of, s) {
+        return v;
+    }
+    let v = var_sym.len() as u32;
+    set_var(var_of, s, v);
+    var_sym.push(s);
+    v
+}
+
+/// Sorts `v[start..]` and removes its duplicates, leaving `v[..start]` alone: one equation's
+/// list at the end of a flat buffer of lists.
+fn sort_dedup_from(v: &mut Vec<st::VarId>, start: usize) {
+    v[start..].sort_unstable();
+    let mut w = start;
+    for k in start..v.len() {
+        if w == start || v[w - 1] != v[k] {
+            v[w] = v[k];
+            w += 1;
+        }
+    }
+    v.truncate(w);
+}
+
 fn serr(e: st::StructureError) -> CompileError {
     CompileError::Internal(format!("structural analysis: {e}"))
 }
@@ -92,51 +135,70 @@ pub fn analyze(
     equations: Vec<(ExprId, EqOrigin)>,
     unknowns: &[SymId],
 ) -> Result<Dae, CompileError> {
+    analyze_with_incidence(m, equations, unknowns).map(|(dae, _)| dae)
+}
+
+/// [`analyze`], also returning the incidence of the index-1 system it sorted: row `e` of the
+/// DAE against the columns it reads (algebraic columns as `y`, differential ones as `y'`).
+/// [`crate::reduce::reduce_with_incidence`] uses it to skip rows nothing solved occurs in.
+///
+/// # Errors
+/// As [`analyze`].
+pub fn analyze_with_incidence(
+    m: &mut FlatModel,
+    equations: Vec<(ExprId, EqOrigin)>,
+    unknowns: &[SymId],
+) -> Result<(Dae, st::Incidence), CompileError> {
     // Variables of the structural problem: the unknowns and the derivative symbols that occur.
+    // `var_of` is dense by symbol index (`NONE` = not a variable of the problem).
     let mut var_sym: Vec<SymId> = Vec::new();
-    let mut var_of: FxHashMap<SymId, st::VarId> = FxHashMap::default();
+    let mut var_of: Vec<u32> = vec![NONE; m.syms.len()];
     for &s in unknowns {
-        var_of.insert(s, st::VarId(var_sym.len() as u32));
+        var_of[s.0 as usize] = var_sym.len() as u32;
         var_sym.push(s);
     }
-    let mut lists: Vec<Vec<st::VarId>> = Vec::with_capacity(equations.len());
-    let mut buf = Vec::new();
+    // Symbols of each equation, computed once: the index-1 incidence below reuses them for
+    // every row that index reduction left as written.
+    let mut eq_syms: Vec<SymId> = Vec::new();
+    let mut eq_ptr: Vec<usize> = Vec::with_capacity(equations.len() + 1);
+    eq_ptr.push(0);
     for (r, _) in &equations {
-        buf.clear();
-        m.arena.symbols(*r, &mut buf);
-        let mut l = Vec::with_capacity(buf.len());
-        for &s in &buf {
+        m.arena.symbols(*r, &mut eq_syms);
+        eq_ptr.push(eq_syms.len());
+    }
+    // Variable lists per equation, flat (`list_ptr[e]..list_ptr[e + 1]`).
+    let mut list_vars: Vec<st::VarId> = Vec::with_capacity(eq_syms.len());
+    let mut list_ptr: Vec<usize> = Vec::with_capacity(equations.len() + 1);
+    list_ptr.push(0);
+    for e in 0..equations.len() {
+        for &s in &eq_syms[eq_ptr[e]..eq_ptr[e + 1]] {
             if matches!(m.sym(s).role, Role::Parameter { .. }) {
                 continue;
             }
-            let v = match var_of.get(&s) {
-                Some(&v) => v,
-                None => {
-                    let v = st::VarId(var_sym.len() as u32);
-                    var_of.insert(s, v);
-                    var_sym.push(s);
-                    v
-                }
-            };
-            l.push(v);
+            list_vars.push(st::VarId(var_index(&mut var_of, &mut var_sym, s)));
         }
-        lists.push(l);
+        list_ptr.push(list_vars.len());
     }
     let der_of: Vec<Option<st::VarId>> = var_sym
         .iter()
-        .map(|&s| m.sym(s).der.and_then(|d| var_of.get(&d).copied()))
+        .map(|&s| {
+            m.sym(s)
+                .der
+                .and_then(|d| var_lookup(&var_of, d))
+                .map(st::VarId)
+        })
         .collect();
-    let inc = st::Incidence::from_lists(var_sym.len(), &lists).map_err(serr)?;
+    let list = |e: usize| &list_vars[list_ptr[e]..list_ptr[e + 1]];
+    let inc =
+        st::Incidence::from_lists(var_sym.len(), (0..equations.len()).map(list)).map_err(serr)?;
 
     // Balance: equations against unknowns with derivatives identified with their base variable.
     let n_eq = equations.len();
-    let n_base = der_of.len() - der_of.iter().filter(|d| d.is_some()).count();
-    let _ = n_base;
     let mut base_of: Vec<u32> = (0..var_sym.len() as u32).collect();
     for v in 0..var_sym.len() {
         if let Role::Derivative { of } = m.sym(var_sym[v]).role {
-            if let Some(&b) = var_of.get(&of) {
-                base_of[v] = base_of[b.idx()];
+            if let Some(b) = var_lookup(&var_of, of) {
+                base_of[v] = base_of[b as usize];
             }
         }
     }
@@ -148,35 +210,42 @@ pub fn analyze(
         }
         base_of[v] = b;
     }
-    let mut base_index: FxHashMap<u32, u32> = FxHashMap::default();
+    // Merged variables numbered in order of first appearance of their base (dense by base).
+    let mut base_index: Vec<u32> = vec![NONE; var_sym.len()];
+    let mut n_merged = 0u32;
     for &b in &base_of {
-        let k = base_index.len() as u32;
-        base_index.entry(b).or_insert(k);
+        if base_index[b as usize] == NONE {
+            base_index[b as usize] = n_merged;
+            n_merged += 1;
+        }
     }
-    let merged_lists: Vec<Vec<st::VarId>> = lists
-        .iter()
-        .map(|l| {
-            let mut v: Vec<st::VarId> = l
-                .iter()
-                .map(|x| st::VarId(base_index[&base_of[x.idx()]]))
-                .collect();
-            v.sort_unstable();
-            v.dedup();
-            v
-        })
-        .collect();
-    let merged = st::Incidence::from_lists(base_index.len(), &merged_lists).map_err(serr)?;
+    let n_merged = n_merged as usize;
+    let merged_of = |v: st::VarId| st::VarId(base_index[base_of[v.idx()] as usize]);
+    let mut merged_vars: Vec<st::VarId> = Vec::with_capacity(list_vars.len());
+    let mut merged_ptr: Vec<usize> = Vec::with_capacity(n_eq + 1);
+    merged_ptr.push(0);
+    for e in 0..n_eq {
+        let start = merged_vars.len();
+        merged_vars.extend(list(e).iter().map(|&x| merged_of(x)));
+        sort_dedup_from(&mut merged_vars, start);
+        merged_ptr.push(merged_vars.len());
+    }
+    let merged = st::Incidence::from_lists(
+        n_merged,
+        (0..n_eq).map(|e| &merged_vars[merged_ptr[e]..merged_ptr[e + 1]]),
+    )
+    .map_err(serr)?;
     let mm = st::maximum_matching(&merged, &st::MatchOptions::default()).map_err(serr)?;
-    if !mm.is_perfect() || n_eq != base_index.len() {
-        let mut rep_var: Vec<SymId> = vec![SymId(0); base_index.len()];
+    if !mm.is_perfect() || n_eq != n_merged {
+        let mut rep_var: Vec<SymId> = vec![SymId(0); n_merged];
         for (v, &b) in base_of.iter().enumerate() {
-            let k = base_index[&b] as usize;
+            let k = base_index[b as usize] as usize;
             if var_sym[b as usize] == var_sym[v] {
                 rep_var[k] = var_sym[v];
             }
         }
         let off = st::smallest_offending_subset(&merged, &mm, None).map_err(serr)?;
-        let totals = (n_eq, base_index.len());
+        let totals = (n_eq, n_merged);
         return Err(match off {
             Some(o) => {
                 let equations = o
@@ -230,7 +299,7 @@ pub fn analyze(
                     t2t_domain::VarAttrs::new(""),
                 ),
             };
-            var_of.insert(s, st::VarId(v as u32));
+            set_var(&mut var_of, s, v as u32);
             var_sym.push(s);
         }
         let r = residuals[req.eq.idx()];
@@ -243,11 +312,7 @@ pub fn analyze(
                 Role::Parameter { .. } => zero,
                 _ => {
                     let ds = m.der_sym(s);
-                    let next = st::VarId(var_sym.len() as u32);
-                    if let std::collections::hash_map::Entry::Vacant(e) = var_of.entry(ds) {
-                        e.insert(next);
-                        var_sym.push(ds);
-                    }
+                    var_index(&mut var_of, &mut var_sym, ds);
                     m.arena.sym(ds)
                 }
             };
@@ -275,7 +340,7 @@ pub fn analyze(
         let mut syms = Vec::new();
         m.arena.symbols(dr, &mut syms);
         for s in syms {
-            if let Some(&v) = var_of.get(&s) {
+            if let Some(v) = var_lookup(&var_of, s).map(st::VarId) {
                 if req.structural.contains(&v) {
                     out.push(v);
                 }
@@ -409,23 +474,40 @@ pub fn analyze(
             n
         )));
     }
-    let mut l1: Vec<Vec<st::VarId>> = Vec::with_capacity(rows.len());
-    for row in &rows {
-        buf.clear();
-        m.arena.symbols(row.residual, &mut buf);
-        let mut l = Vec::new();
-        for &s in &buf {
-            match access.get(&s) {
-                Some(Access::Y(c)) if !differential[*c as usize] => l.push(st::VarId(*c)),
-                Some(Access::Yp(c)) => l.push(st::VarId(*c)),
+    // How each symbol is read, dense by symbol index, for the per-row lookups below.
+    let mut access_of: Vec<Option<Access>> = vec![None; m.syms.len()];
+    for (&s, &a) in &access {
+        access_of[s.0 as usize] = Some(a);
+    }
+    let mut l1_vars: Vec<st::VarId> = Vec::with_capacity(list_vars.len());
+    let mut l1_ptr: Vec<usize> = Vec::with_capacity(rows.len() + 1);
+    l1_ptr.push(0);
+    let mut buf = Vec::new();
+    for (e, row) in rows.iter().enumerate() {
+        // Rows as written keep the symbols found above; only derivatives and link rows are new.
+        let syms: &[SymId] = if e < n_eq && row.residual == equations[e].0 {
+            &eq_syms[eq_ptr[e]..eq_ptr[e + 1]]
+        } else {
+            buf.clear();
+            m.arena.symbols(row.residual, &mut buf);
+            &buf
+        };
+        let start = l1_vars.len();
+        for &s in syms {
+            match access_of.get(s.0 as usize).copied().flatten() {
+                Some(Access::Y(c)) if !differential[c as usize] => l1_vars.push(st::VarId(c)),
+                Some(Access::Yp(c)) => l1_vars.push(st::VarId(c)),
                 _ => {}
             }
         }
-        l.sort_unstable();
-        l.dedup();
-        l1.push(l);
+        sort_dedup_from(&mut l1_vars, start);
+        l1_ptr.push(l1_vars.len());
     }
-    let inc1 = st::Incidence::from_lists(n, &l1).map_err(serr)?;
+    let inc1 = st::Incidence::from_lists(
+        n,
+        (0..rows.len()).map(|e| &l1_vars[l1_ptr[e]..l1_ptr[e + 1]]),
+    )
+    .map_err(serr)?;
     let m1 = st::maximum_matching(&inc1, &st::MatchOptions::default()).map_err(serr)?;
     if !m1.is_perfect() {
         let off = st::smallest_offending_subset(&inc1, &m1, None).map_err(serr)?;
@@ -452,7 +534,7 @@ pub fn analyze(
             b.vars.iter().map(|v| v.0).collect(),
         ));
     }
-    Ok(Dae {
+    let dae = Dae {
         equations: rows,
         columns,
         differential,
@@ -461,5 +543,37 @@ pub fn analyze(
         blocks,
         differentiated,
         dummies,
-    })
+    };
+    Ok((dae, inc1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sort_dedup_from_touches_only_the_tail() {
+        let ids = |v: &[u32]| v.iter().map(|&x| st::VarId(x)).collect::<Vec<_>>();
+        let mut v = ids(&[5, 5, 1, 3, 1, 2, 3]);
+        sort_dedup_from(&mut v, 2);
+        assert_eq!(v, ids(&[5, 5, 1, 2, 3]));
+        let mut v = ids(&[4]);
+        sort_dedup_from(&mut v, 1);
+        assert_eq!(v, ids(&[4]));
+        sort_dedup_from(&mut v, 0);
+        assert_eq!(v, ids(&[4]));
+    }
+
+    #[test]
+    fn dense_variable_table_grows_and_numbers_in_order() {
+        let mut var_of = vec![NONE; 2];
+        let mut var_sym = Vec::new();
+        assert_eq!(var_index(&mut var_of, &mut var_sym, SymId(1)), 0);
+        assert_eq!(var_index(&mut var_of, &mut var_sym, SymId(7)), 1);
+        assert_eq!(var_index(&mut var_of, &mut var_sym, SymId(1)), 0);
+        assert_eq!(var_lookup(&var_of, SymId(7)), Some(1));
+        assert_eq!(var_lookup(&var_of, SymId(0)), None);
+        assert_eq!(var_lookup(&var_of, SymId(100)), None);
+        assert_eq!(var_sym, vec![SymId(1), SymId(7)]);
+    }
 }

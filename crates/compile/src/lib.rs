@@ -71,15 +71,20 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
     stats.timings.push(("alias", t.elapsed().as_secs_f64()));
     stats.arena_nodes.push(("alias", flat.arena.len()));
     let t = Instant::now();
-    let dae = analyze::analyze(&mut flat, equations, &unknowns).map_err(|e| vec![e])?;
+    let (dae, incidence) =
+        analyze::analyze_with_incidence(&mut flat, equations, &unknowns).map_err(|e| vec![e])?;
     stats.timings.push(("structure", t.elapsed().as_secs_f64()));
     stats.arena_nodes.push(("structure", flat.arena.len()));
     let t = Instant::now();
-    let (reduced, eliminated) = reduce::reduce(&mut flat, &dae);
+    let (reduced, eliminated) = reduce::reduce_with_incidence(&mut flat, &dae, &incidence);
+    drop(incidence);
     replacement.resize(flat.syms.len(), None);
     if !eliminated.solved.is_empty() {
-        let map: rustc_hash::FxHashMap<SymId, t2t_expr::ExprId> =
-            eliminated.solved.iter().copied().collect();
+        // Dense by symbol: most columns are solved.
+        let mut map: Vec<Option<t2t_expr::ExprId>> = vec![None; flat.syms.len()];
+        for &(s, e) in &eliminated.solved {
+            map[s.0 as usize] = Some(e);
+        }
         let earlier: Vec<(usize, t2t_expr::ExprId)> = replacement
             .iter()
             .enumerate()
@@ -88,7 +93,7 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
         let roots: Vec<t2t_expr::ExprId> = earlier.iter().map(|e| e.1).collect();
         let rewritten = flat
             .arena
-            .substitute_many(&roots, &mut |s| map.get(&s).copied());
+            .substitute_many(&roots, &mut |s| map.get(s.0 as usize).copied().flatten());
         for ((i, _), r) in earlier.into_iter().zip(rewritten) {
             replacement[i] = Some(r);
         }

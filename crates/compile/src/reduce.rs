@@ -11,7 +11,7 @@
 //! The solver then sees only states plus the unknowns that really need iteration; every
 //! eliminated variable is reconstructed for output from its expression, exactly.
 
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::FxHashMap;
 use t2t_expr::{ExprId, SymId};
 use t2t_structure as st;
 
@@ -26,6 +26,39 @@ pub struct Eliminated {
     pub solved: Vec<(SymId, ExprId)>,
 }
 
+/// Solved expressions by symbol: a dense table (the solved symbols are most of the columns).
+struct SymMap {
+    expr: Vec<Option<ExprId>>,
+    len: usize,
+}
+
+impl SymMap {
+    fn new(n_syms: usize) -> Self {
+        Self {
+            expr: vec![None; n_syms],
+            len: 0,
+        }
+    }
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    fn get(&self, s: SymId) -> Option<ExprId> {
+        self.expr.get(s.0 as usize).copied().flatten()
+    }
+    fn contains(&self, s: SymId) -> bool {
+        self.get(s).is_some()
+    }
+    fn insert(&mut self, s: SymId, e: ExprId) {
+        let i = s.0 as usize;
+        if self.expr.len() <= i {
+            self.expr.resize(i + 1, None);
+        }
+        if self.expr[i].replace(e).is_none() {
+            self.len += 1;
+        }
+    }
+}
+
 /// Solves `residual = 0` for `s` if it is linear in `s` with a coefficient free of `unknown`
 /// symbols; returns the expression.
 fn solve_linear(
@@ -38,10 +71,13 @@ fn solve_linear(
     if m.arena.as_const(d) == Some(0.0) {
         return None;
     }
-    let mut used = Vec::new();
-    m.arena.symbols(d, &mut used);
-    if used.iter().any(|&u| unknown(u)) {
-        return None;
+    // A constant coefficient (the common case) has no symbols to check.
+    if m.arena.as_const(d).is_none() {
+        let mut used = Vec::new();
+        m.arena.symbols(d, &mut used);
+        if used.iter().any(|&u| unknown(u)) {
+            return None;
+        }
     }
     let zero = m.arena.zero();
     let rest = m.arena.substitute(residual, |x| (x == s).then_some(zero));
@@ -51,21 +87,41 @@ fn solve_linear(
 
 /// Reduces `dae` (see the module documentation). Returns the reduced DAE and the eliminations.
 pub fn reduce(m: &mut FlatModel, dae: &Dae) -> (Dae, Eliminated) {
+    reduce_impl(m, dae, None)
+}
+
+/// [`reduce`] given the incidence of `dae`'s rows over its columns (as
+/// [`crate::analyze::analyze_with_incidence`] returns it): a row none of whose columns has been
+/// solved yet is left as it is instead of being run through substitution. Same result.
+pub fn reduce_with_incidence(
+    m: &mut FlatModel,
+    dae: &Dae,
+    incidence: &st::Incidence,
+) -> (Dae, Eliminated) {
+    reduce_impl(m, dae, Some(incidence))
+}
+
+fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (Dae, Eliminated) {
     let n = dae.columns.len();
     let mut residual: Vec<ExprId> = dae.equations.iter().map(|e| e.residual).collect();
     let mut keep_row = vec![true; dae.equations.len()];
     let mut keep_col = vec![true; n];
-    let mut map: FxHashMap<SymId, ExprId> = FxHashMap::default();
+    // Solved expressions and the unknowns, dense by symbol index.
+    let mut map = SymMap::new(m.syms.len());
     let mut solved = Vec::new();
-    let unknown_syms: FxHashSet<SymId> = dae.access.keys().copied().collect();
+    let mut unknown_sym = vec![false; m.syms.len()];
+    for &s in dae.access.keys() {
+        unknown_sym[s.0 as usize] = true;
+    }
+    let is_unknown_sym = |u: SymId| unknown_sym.get(u.0 as usize).copied().unwrap_or(false);
     let eliminable =
         |c: usize, m: &FlatModel| !dae.differential[c] && !m.sym(dae.columns[c]).attrs.fixed;
 
-    let substitute = |m: &mut FlatModel, e: ExprId, map: &FxHashMap<SymId, ExprId>| {
+    let substitute = |m: &mut FlatModel, e: ExprId, map: &SymMap| {
         if map.is_empty() {
             e
         } else {
-            m.arena.substitute(e, |s| map.get(&s).copied())
+            m.arena.substitute(e, |s| map.get(s))
         }
     };
 
@@ -75,7 +131,13 @@ pub fn reduce(m: &mut FlatModel, dae: &Dae) -> (Dae, Eliminated) {
             continue;
         }
         for &r in rows {
-            residual[r as usize] = substitute(m, residual[r as usize], &map);
+            // Substitution can only change a row that reads a solved column (solved
+            // expressions replace column symbols only).
+            let touched =
+                inc1.is_none_or(|inc| inc.vars(st::EqId(r)).iter().any(|c| !keep_col[c.idx()]));
+            if touched {
+                residual[r as usize] = substitute(m, residual[r as usize], &map);
+            }
         }
         if rows.len() == 1 {
             let (r, c) = (rows[0] as usize, cols[0] as usize);
@@ -83,7 +145,7 @@ pub fn reduce(m: &mut FlatModel, dae: &Dae) -> (Dae, Eliminated) {
                 continue;
             }
             let s = dae.columns[c];
-            let is_unknown = |u: SymId| unknown_syms.contains(&u) && !map.contains_key(&u);
+            let is_unknown = |u: SymId| is_unknown_sym(u) && !map.contains(u);
             if let Some(e) = solve_linear(m, residual[r], s, &is_unknown) {
                 map.insert(s, e);
                 solved.push((s, e));
@@ -109,9 +171,7 @@ pub fn reduce(m: &mut FlatModel, dae: &Dae) -> (Dae, Eliminated) {
                         let mut du = Vec::new();
                         m.arena.symbols(d, &mut du);
                         m.arena.as_const(d) != Some(0.0)
-                            && !du
-                                .iter()
-                                .any(|u| unknown_syms.contains(u) && !map.contains_key(u))
+                            && !du.iter().any(|&u| is_unknown_sym(u) && !map.contains(u))
                     });
                 l.push((st::VarId(j as u32), solvable));
             }
@@ -129,8 +189,7 @@ pub fn reduce(m: &mut FlatModel, dae: &Dae) -> (Dae, Eliminated) {
             let (r, c) = (rows[e.idx()] as usize, cols[v.idx()] as usize);
             let s = dae.columns[c];
             let res = substitute(m, residual[r], &map);
-            let is_unknown =
-                |u: SymId| unknown_syms.contains(&u) && !map.contains_key(&u) && u != s;
+            let is_unknown = |u: SymId| is_unknown_sym(u) && !map.contains(u) && u != s;
             if let Some(expr) = solve_linear(m, res, s, &|u| is_unknown(u)) {
                 map.insert(s, expr);
                 solved.push((s, expr));
@@ -147,8 +206,7 @@ pub fn reduce(m: &mut FlatModel, dae: &Dae) -> (Dae, Eliminated) {
     let new_res = if map.is_empty() {
         roots
     } else {
-        m.arena
-            .substitute_many(&roots, &mut |s| map.get(&s).copied())
+        m.arena.substitute_many(&roots, &mut |s| map.get(s))
     };
     let mut equations = Vec::with_capacity(new_res.len());
     let mut k = 0;
@@ -192,4 +250,25 @@ pub fn reduce(m: &mut FlatModel, dae: &Dae) -> (Dae, Eliminated) {
         dummies: dae.dummies.clone(),
     };
     (reduced, Eliminated { solved })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sym_map_counts_distinct_symbols_and_grows() {
+        let mut a = t2t_expr::Arena::new();
+        let (x, y) = (a.constant(1.0), a.constant(2.0));
+        let mut m = SymMap::new(2);
+        assert!(m.is_empty());
+        m.insert(SymId(1), x);
+        m.insert(SymId(1), y);
+        m.insert(SymId(9), x);
+        assert_eq!(m.len, 2);
+        assert_eq!(m.get(SymId(1)), Some(y));
+        assert_eq!(m.get(SymId(9)), Some(x));
+        assert!(!m.contains(SymId(0)));
+        assert!(!m.contains(SymId(50)));
+    }
 }
