@@ -170,37 +170,25 @@ pub fn generate(
         .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
 
     // Jacobian entries.
+    // Jacobian entries: every residual's partials over the unknowns it reads, from one forward
+    // sweep over the union of the residuals, so subexpressions shared by several rows are
+    // differentiated once (the same expressions as `diff` per entry; constant-zero partials are
+    // left out).
+    let jac = flat
+        .arena
+        .jacobian(&residuals, &mut |s| dae.access.contains_key(&s))
+        .map_err(|e| CompileError::Internal(e.to_string()))?;
     let mut y_entries: Vec<(usize, usize, ExprId)> = Vec::new();
     let mut yp_entries: Vec<(usize, usize, ExprId)> = Vec::new();
-    let mut syms = Vec::new();
-    let mut wrt: Vec<SymId> = Vec::new();
-    let mut acc: Vec<Access> = Vec::new();
-    for (i, &r) in residuals.iter().enumerate() {
-        syms.clear();
-        flat.arena.symbols(r, &mut syms);
-        wrt.clear();
-        acc.clear();
-        for &s in &syms {
-            if let Some(&a) = dae.access.get(&s) {
-                wrt.push(s);
-                acc.push(a);
-            }
-        }
-        // All partials of the row at once (same expressions as `diff` per symbol, one traversal).
-        let partials = flat
-            .arena
-            .gradient(r, &wrt)
-            .map_err(|e| CompileError::Internal(e.to_string()))?;
-        for (&a, d) in acc.iter().zip(partials) {
-            if flat.arena.as_const(d) == Some(0.0) {
-                continue;
-            }
-            match a {
+    for i in 0..residuals.len() {
+        for &(s, d) in jac.row(i) {
+            match dae.access[&s] {
                 Access::Y(c) => y_entries.push((i, c as usize, d)),
                 Access::Yp(c) => yp_entries.push((i, c as usize, d)),
             }
         }
     }
+    drop(jac);
     let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
     for &(i, c, _) in y_entries.iter().chain(&yp_entries) {
         cols[c].push(i);
@@ -271,6 +259,7 @@ pub fn generate(
         .collect();
     let mut init_entries = Vec::new();
     let mut init_jac_exprs = Vec::new();
+    let mut syms = Vec::new();
     for (i, &r) in init_res.iter().enumerate() {
         syms.clear();
         flat.arena.symbols(r, &mut syms);

@@ -14,9 +14,11 @@
 use std::fmt;
 use std::sync::Arc;
 
+use hashbrown::HashTable;
 use rustc_hash::FxHashMap;
 
 use crate::external::ExternalFunction;
+use crate::scratch::{Scratch, ScratchPool};
 
 /// Identifies a node of an [`Arena`].
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
@@ -175,14 +177,76 @@ impl Node {
 }
 
 /// The expression store. See the module documentation.
+///
+/// Interning is one probe of `interned`, a table of `(node id, 32-bit node hash)` pairs (8 bytes
+/// per entry; the node itself is stored once, in `nodes`, and the stored hash lets the table grow
+/// and reject most mismatches without reading `nodes`). Calls are interned by function and
+/// argument *values* (their arguments live in the `args` pool), through the same table.
 #[derive(Default, Clone)]
 pub struct Arena {
     nodes: Vec<Node>,
-    interned: FxHashMap<Node, ExprId>,
-    args: Vec<ExprId>,
-    call_keys: FxHashMap<(FuncId, Vec<ExprId>), ExprId>,
+    interned: HashTable<(u32, u32)>,
+    pub(crate) args: Vec<ExprId>,
     funcs: Vec<Arc<dyn ExternalFunction>>,
     func_by_name: FxHashMap<String, FuncId>,
+    /// Traversal buffers reused by every query (see [`crate::scratch`]).
+    pub(crate) scratch: ScratchPool,
+    /// The ids of the constants 0 and 1 once they exist (derivatives ask for them constantly).
+    zero_id: Option<ExprId>,
+    one_id: Option<ExprId>,
+}
+
+/// Mixes two words into a hash (the folded multiply of foldhash/wyhash): every input bit reaches
+/// both the low bits (bucket index) and the high bits (hashbrown's control byte).
+#[inline]
+fn fold_mul(a: u64, b: u64) -> u64 {
+    let full =
+        u128::from(a ^ 0x243f_6a88_85a3_08d3).wrapping_mul(u128::from(b ^ 0x1319_8a2e_0370_7344));
+    (full as u64) ^ ((full >> 64) as u64)
+}
+
+/// The hash of a node; a call hashes its function and argument values, not its pool position.
+#[inline]
+fn node_hash(node: &Node, call_args: &[ExprId]) -> u64 {
+    let (k0, k1) = match *node {
+        Node::Const(bits) => (0, bits),
+        Node::Sym(s) => (1 | (u64::from(s.0) << 8), 0),
+        Node::Time => (2, 0),
+        Node::Unary(op, a) => (3 | ((op as u64) << 8) | (u64::from(a.0) << 32), 0),
+        Node::Binary(op, a, b) => (
+            4 | ((op as u64) << 8),
+            u64::from(a.0) | (u64::from(b.0) << 32),
+        ),
+        Node::Rel { op, a, b, event } => (
+            5 | ((op as u64) << 8) | (u64::from(event) << 16),
+            u64::from(a.0) | (u64::from(b.0) << 32),
+        ),
+        Node::If(c, a, b) => (
+            6 | (u64::from(c.0) << 32),
+            u64::from(a.0) | (u64::from(b.0) << 32),
+        ),
+        Node::Call { func, len, .. } => {
+            let mut h = fold_mul(7 | (u64::from(func.0) << 8), u64::from(len));
+            for &x in call_args {
+                h = fold_mul(h, u64::from(x.0));
+            }
+            return h;
+        }
+    };
+    fold_mul(k0, k1)
+}
+
+/// The table hash of a node from its stored 32-bit hash: a bijective spread, so that both the
+/// low bits (bucket index) and the top 7 bits (hashbrown's control byte) vary.
+#[inline]
+fn table_hash(h32: u32) -> u64 {
+    u64::from(h32).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+}
+
+/// The 32-bit hash stored next to a node's id.
+#[inline]
+fn short_hash(node: &Node, call_args: &[ExprId]) -> u32 {
+    (node_hash(node, call_args) >> 32) as u32
 }
 
 impl fmt::Debug for Arena {
@@ -211,6 +275,7 @@ impl Arena {
     }
 
     /// The node behind an id.
+    #[inline]
     pub fn node(&self, e: ExprId) -> Node {
         self.nodes[e.index()]
     }
@@ -229,6 +294,7 @@ impl Arena {
     }
 
     /// The constant value of `e`, if it is a constant node.
+    #[inline]
     pub fn as_const(&self, e: ExprId) -> Option<f64> {
         match self.node(e) {
             Node::Const(bits) => Some(f64::from_bits(bits)),
@@ -244,14 +310,37 @@ impl Arena {
         }
     }
 
+    /// The node of symbol `s` if the arena has one (unlike [`Arena::sym`], never creates it).
+    pub fn find_sym(&self, s: SymId) -> Option<ExprId> {
+        let node = Node::Sym(s);
+        let h = short_hash(&node, &[]);
+        let nodes = &self.nodes;
+        self.interned
+            .find(table_hash(h), |&(id, hs)| {
+                hs == h && nodes[id as usize] == node
+            })
+            .map(|&(id, _)| ExprId(id))
+    }
+
+    /// Interns a node that is not a call (one table probe).
+    #[inline]
     fn intern(&mut self, node: Node) -> ExprId {
-        if let Some(&id) = self.interned.get(&node) {
-            return id;
+        debug_assert!(!matches!(node, Node::Call { .. }));
+        let h = short_hash(&node, &[]);
+        let nodes = &self.nodes;
+        match self.interned.entry(
+            table_hash(h),
+            |&(id, hs)| hs == h && nodes[id as usize] == node,
+            |&(_, hs)| table_hash(hs),
+        ) {
+            hashbrown::hash_table::Entry::Occupied(o) => ExprId(o.get().0),
+            hashbrown::hash_table::Entry::Vacant(v) => {
+                let id = u32::try_from(self.nodes.len()).expect("more than 2^32 expression nodes");
+                v.insert((id, h));
+                self.nodes.push(node);
+                ExprId(id)
+            }
         }
-        let id = ExprId(u32::try_from(self.nodes.len()).expect("more than 2^32 expression nodes"));
-        self.nodes.push(node);
-        self.interned.insert(node, id);
-        id
     }
 
     /// A constant. `-0.0` is normalized to `0.0` so that both intern to one node.
@@ -261,13 +350,25 @@ impl Arena {
     }
 
     /// The constant 0.
+    #[inline]
     pub fn zero(&mut self) -> ExprId {
-        self.constant(0.0)
+        if let Some(z) = self.zero_id {
+            return z;
+        }
+        let z = self.constant(0.0);
+        self.zero_id = Some(z);
+        z
     }
 
     /// The constant 1.
+    #[inline]
     pub fn one(&mut self) -> ExprId {
-        self.constant(1.0)
+        if let Some(o) = self.one_id {
+            return o;
+        }
+        let o = self.constant(1.0);
+        self.one_id = Some(o);
+        o
     }
 
     /// A symbol node.
@@ -313,25 +414,54 @@ impl Arena {
         Ok(self.call_id(fid, args))
     }
 
-    fn call_id(&mut self, fid: FuncId, args: &[ExprId]) -> ExprId {
-        let consts: Option<Vec<f64>> = args.iter().map(|&a| self.as_const(a)).collect();
-        if let Some(values) = consts {
+    pub(crate) fn call_id(&mut self, fid: FuncId, args: &[ExprId]) -> ExprId {
+        if args.iter().all(|&a| self.as_const(a).is_some()) {
+            let values: Vec<f64> = args.iter().filter_map(|&a| self.as_const(a)).collect();
             let v = self.funcs[fid.0 as usize].eval(&values);
             return self.constant(v);
         }
-        let key = (fid, args.to_vec());
-        if let Some(&id) = self.call_keys.get(&key) {
-            return id;
-        }
-        let start = self.args.len() as u32;
-        self.args.extend_from_slice(args);
-        let id = self.intern(Node::Call {
+        let len = u32::try_from(args.len()).expect("more than 2^32 call arguments");
+        let probe = Node::Call {
             func: fid,
-            start,
-            len: args.len() as u32,
-        });
-        self.call_keys.insert(key, id);
-        id
+            start: 0,
+            len,
+        };
+        let h = short_hash(&probe, args);
+        let nodes = &self.nodes;
+        let pool = &self.args;
+        let same = |&(id, hs): &(u32, u32)| {
+            hs == h
+                && match nodes[id as usize] {
+                    Node::Call {
+                        func,
+                        start,
+                        len: l,
+                    } => {
+                        func == fid
+                            && l == len
+                            && pool[start as usize..(start + l) as usize] == *args
+                    }
+                    _ => false,
+                }
+        };
+        match self
+            .interned
+            .entry(table_hash(h), same, |&(_, hs)| table_hash(hs))
+        {
+            hashbrown::hash_table::Entry::Occupied(o) => ExprId(o.get().0),
+            hashbrown::hash_table::Entry::Vacant(v) => {
+                let id = u32::try_from(self.nodes.len()).expect("more than 2^32 expression nodes");
+                let start = u32::try_from(self.args.len()).expect("more than 2^32 call arguments");
+                v.insert((id, h));
+                self.args.extend_from_slice(args);
+                self.nodes.push(Node::Call {
+                    func: fid,
+                    start,
+                    len,
+                });
+                ExprId(id)
+            }
+        }
     }
 
     /// A one-argument operation, folded where possible.
@@ -537,63 +667,110 @@ impl Arena {
         self.unary(Unary::Sqrt, s)
     }
 
-    /// All nodes reachable from `roots`, in ascending id order (a topological order: children
-    /// first). Iterative.
-    pub fn reachable(&self, roots: &[ExprId]) -> Vec<ExprId> {
-        // Marks: one flag per node of the arena for large root sets (whole programs); a hash set
-        // for small ones (one equation, one derivative), whose cost must not grow with the arena:
-        // clearing `nodes.len()` flags per call made per-equation queries quadratic overall.
-        if roots.len().saturating_mul(64) >= self.nodes.len() {
-            let mut seen = vec![false; self.nodes.len()];
-            self.reachable_with(roots, |e| !std::mem::replace(&mut seen[e.index()], true))
-        } else {
-            let mut seen = rustc_hash::FxHashSet::default();
-            self.reachable_with(roots, |e| seen.insert(e))
-        }
-    }
-
-    /// [`Arena::reachable`] with `first_visit(e)` marking `e` and telling whether it was new.
-    fn reachable_with(
-        &self,
-        roots: &[ExprId],
-        mut first_visit: impl FnMut(ExprId) -> bool,
-    ) -> Vec<ExprId> {
-        let mut stack: Vec<ExprId> = Vec::new();
-        let mut out = Vec::new();
-        for &r in roots {
-            if first_visit(r) {
-                stack.push(r);
+    /// Marks the children of `e` in `sc` and pushes the new ones on its stack.
+    #[inline]
+    fn push_children(&self, e: ExprId, sc: &mut Scratch) {
+        let mut push = |c: ExprId| {
+            if sc.visit(c) {
+                sc.stack.push(c);
             }
-        }
-        while let Some(e) = stack.pop() {
-            out.push(e);
-            let node = self.node(e);
-            for c in node.children(self) {
-                if first_visit(c) {
-                    stack.push(c);
+        };
+        match self.nodes[e.index()] {
+            Node::Const(_) | Node::Sym(_) | Node::Time => {}
+            Node::Unary(_, a) => push(a),
+            Node::Binary(_, a, b) | Node::Rel { a, b, .. } => {
+                push(a);
+                push(b);
+            }
+            Node::If(c, a, b) => {
+                push(c);
+                push(a);
+                push(b);
+            }
+            Node::Call { start, len, .. } => {
+                for &c in &self.args[start as usize..(start + len) as usize] {
+                    push(c);
                 }
             }
         }
-        out.sort_unstable();
+    }
+
+    /// Starts a traversal in `sc`: marks `roots` and pushes them on its stack.
+    fn start_traversal(&self, roots: &[ExprId], sc: &mut Scratch) {
+        sc.begin(self.nodes.len());
+        for &r in roots {
+            if sc.visit(r) {
+                sc.stack.push(r);
+            }
+        }
+    }
+
+    /// Appends to `out` the nodes reachable from `roots`, ascending, leaving them marked in `sc`.
+    pub(crate) fn collect(&self, roots: &[ExprId], sc: &mut Scratch, out: &mut Vec<ExprId>) {
+        self.start_traversal(roots, sc);
+        let start = out.len();
+        let (mut lo, mut hi) = (u32::MAX, 0);
+        while let Some(e) = sc.stack.pop() {
+            out.push(e);
+            lo = lo.min(e.0);
+            hi = hi.max(e.0);
+            self.push_children(e, sc);
+        }
+        if out.len() > start {
+            sc.sort_marked(&mut out[start..], lo, hi);
+        }
+    }
+
+    /// All nodes reachable from `roots`, in ascending id order (a topological order: children
+    /// first). Iterative; the traversal marks live in reusable buffers, so the cost is the size
+    /// of the result, never the size of the arena.
+    pub fn reachable(&self, roots: &[ExprId]) -> Vec<ExprId> {
+        let mut out = Vec::new();
+        self.reachable_into(roots, &mut out);
         out
+    }
+
+    /// [`Arena::reachable`] appending to `out` (reuse one buffer across many queries).
+    pub fn reachable_into(&self, roots: &[ExprId], out: &mut Vec<ExprId>) {
+        let mut sc = self.scratch.take();
+        self.collect(roots, &mut sc, out);
+        self.scratch.give(sc);
     }
 
     /// Appends to `out` the distinct symbols `e` depends on (in ascending symbol order).
     pub fn symbols(&self, e: ExprId, out: &mut Vec<SymId>) {
+        self.symbols_many(&[e], out);
+    }
+
+    /// Appends to `out` the distinct symbols any of `roots` depends on (ascending).
+    pub fn symbols_many(&self, roots: &[ExprId], out: &mut Vec<SymId>) {
         let start = out.len();
-        for n in self.reachable(&[e]) {
-            if let Node::Sym(s) = self.node(n) {
+        let mut sc = self.scratch.take();
+        self.start_traversal(roots, &mut sc);
+        while let Some(e) = sc.stack.pop() {
+            if let Node::Sym(s) = self.nodes[e.index()] {
                 out.push(s);
             }
+            self.push_children(e, &mut sc);
         }
+        self.scratch.give(sc);
         out[start..].sort_unstable();
     }
 
     /// Whether `e` depends on time (directly, not through symbols).
     pub fn depends_on_time(&self, e: ExprId) -> bool {
-        self.reachable(&[e])
-            .into_iter()
-            .any(|n| matches!(self.node(n), Node::Time))
+        let mut sc = self.scratch.take();
+        self.start_traversal(&[e], &mut sc);
+        let mut found = false;
+        while let Some(n) = sc.stack.pop() {
+            if matches!(self.nodes[n.index()], Node::Time) {
+                found = true;
+                break;
+            }
+            self.push_children(n, &mut sc);
+        }
+        self.scratch.give(sc);
+        found
     }
 
     /// Replaces symbols: `map(s)` returns the replacement of `s`, or `None` to keep it.
@@ -612,12 +789,17 @@ impl Arena {
         roots: &[ExprId],
         map: &mut dyn FnMut(SymId) -> Option<ExprId>,
     ) -> Vec<ExprId> {
-        let order = self.reachable(roots);
-        let mut new: FxHashMap<ExprId, ExprId> = FxHashMap::default();
-        new.reserve(order.len());
-        for e in order {
+        let mut sc = self.scratch.take_mut();
+        let mut order = Vec::new();
+        self.collect(roots, &mut sc, &mut order);
+        sc.number(&order);
+        // new[i]: the replacement of order[i] (itself when unchanged). Children precede parents,
+        // so every child's replacement is known when its parent is rebuilt.
+        let mut new: Vec<ExprId> = Vec::with_capacity(order.len());
+        let mut argbuf: Vec<ExprId> = Vec::new();
+        for &e in &order {
             let node = self.node(e);
-            let get = |x: ExprId| new.get(&x).copied().unwrap_or(x);
+            let get = |x: ExprId| new[sc.pos_of(x)];
             let replaced = match node {
                 Node::Const(_) | Node::Time => e,
                 Node::Sym(s) => map(s).unwrap_or(e),
@@ -654,56 +836,58 @@ impl Arena {
                     }
                 }
                 Node::Call { func, start, len } => {
-                    let args: Vec<ExprId> =
-                        self.args[start as usize..(start + len) as usize].to_vec();
-                    let args2: Vec<ExprId> = args.iter().map(|&x| get(x)).collect();
-                    if args2 == args {
+                    let args = &self.args[start as usize..(start + len) as usize];
+                    argbuf.clear();
+                    argbuf.extend(args.iter().map(|&x| new[sc.pos_of(x)]));
+                    if argbuf[..] == *args {
                         e
                     } else {
-                        self.call_id(func, &args2)
+                        self.call_id(func, &argbuf)
                     }
                 }
             };
-            if replaced != e {
-                new.insert(e, replaced);
-            }
+            new.push(replaced);
         }
-        roots
-            .iter()
-            .map(|r| new.get(r).copied().unwrap_or(*r))
-            .collect()
+        let out = roots.iter().map(|&r| new[sc.pos_of(r)]).collect();
+        self.scratch.give_mut(sc);
+        out
     }
 
     /// Evaluates `e` by interpretation (for parameters and one-off values; compiled
     /// [`crate::Program`]s are the fast path). Relations are evaluated live.
     pub fn eval(&self, e: ExprId, sym: &mut dyn FnMut(SymId) -> f64, time: f64) -> f64 {
-        let order = self.reachable(&[e]);
-        let mut val: FxHashMap<ExprId, f64> = FxHashMap::default();
+        let mut sc = self.scratch.take();
+        let mut order = Vec::new();
+        self.collect(&[e], &mut sc, &mut order);
+        sc.number(&order);
+        let mut val: Vec<f64> = Vec::with_capacity(order.len());
         let mut argbuf = Vec::new();
-        for n in order {
-            let v = match self.node(n) {
+        for &n in &order {
+            let v = |x: ExprId| val[sc.pos_of(x)];
+            let x = match self.node(n) {
                 Node::Const(bits) => f64::from_bits(bits),
                 Node::Sym(s) => sym(s),
                 Node::Time => time,
-                Node::Unary(op, a) => eval_unary(op, val[&a]),
-                Node::Binary(op, a, b) => eval_binary(op, val[&a], val[&b]),
-                Node::Rel { op, a, b, .. } => f64::from(u8::from(op.holds(val[&a], val[&b]))),
+                Node::Unary(op, a) => eval_unary(op, v(a)),
+                Node::Binary(op, a, b) => eval_binary(op, v(a), v(b)),
+                Node::Rel { op, a, b, .. } => f64::from(u8::from(op.holds(v(a), v(b)))),
                 Node::If(c, a, b) => {
-                    if val[&c] != 0.0 {
-                        val[&a]
+                    if v(c) != 0.0 {
+                        v(a)
                     } else {
-                        val[&b]
+                        v(b)
                     }
                 }
                 Node::Call { func, .. } => {
                     argbuf.clear();
-                    argbuf.extend(self.call_args(n).iter().map(|x| val[x]));
+                    argbuf.extend(self.call_args(n).iter().map(|&x| v(x)));
                     self.funcs[func.0 as usize].eval(&argbuf)
                 }
             };
-            val.insert(n, v);
+            val.push(x);
         }
-        val[&e]
+        self.scratch.give(sc);
+        val.last().copied().unwrap_or(f64::NAN)
     }
 }
 
@@ -824,5 +1008,112 @@ mod tests {
         }
         let v = ar.eval(e, &mut |_| 0.5, 0.0);
         assert!(v.is_finite());
+    }
+
+    #[test]
+    fn calls_intern_by_argument_values() {
+        let mut ar = Arena::new();
+        let f: Arc<dyn ExternalFunction> = Arc::new(crate::FnExternal::new(
+            "f",
+            2,
+            |a| a[0] - a[1],
+            vec![None, None],
+        ));
+        let x = ar.sym(SymId(0));
+        let y = ar.sym(SymId(1));
+        let a = ar.call(f.clone(), &[x, y]).unwrap();
+        let b = ar.call(f.clone(), &[x, y]).unwrap();
+        let c = ar.call(f.clone(), &[y, x]).unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        assert_eq!(ar.call_args(c), &[y, x]);
+        // Constant arguments fold; a wrong arity is an error.
+        let two = ar.constant(2.0);
+        let k = ar.call(f.clone(), &[two, two]).unwrap();
+        assert_eq!(ar.as_const(k), Some(0.0));
+        assert!(ar.call(f, &[x]).is_err());
+        // Substituting an argument finds the existing call.
+        let c2 = ar.substitute(a, |s| match s.0 {
+            0 => Some(y),
+            1 => Some(x),
+            _ => None,
+        });
+        assert_eq!(c2, c);
+    }
+
+    /// Many nodes (the table grows several times): every node is found again, and `reachable`,
+    /// `symbols` and `depends_on_time` agree with a naive recursive definition.
+    #[test]
+    fn interning_and_traversals_at_scale() {
+        let mut ar = Arena::new();
+        let mut ids: Vec<ExprId> = (0..50).map(|k| ar.sym(SymId(k))).collect();
+        ids.push(ar.time());
+        let mut x: u64 = 99;
+        let mut rnd = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for k in 0..20_000u64 {
+            let n = ids.len() as u64;
+            let a = ids[(n - 1 - rnd() % n.min(30)) as usize];
+            let b = ids[(rnd() % n) as usize];
+            let e = match k % 5 {
+                0 => ar.add(a, b),
+                1 => ar.mul(a, b),
+                2 => ar.unary(Unary::Sin, a),
+                3 => ar.relation(RelOp::Lt, a, b, k % 2 == 0),
+                _ => {
+                    let c = ar.constant((k % 7) as f64);
+                    ar.if_then_else(a, b, c)
+                }
+            };
+            ids.push(e);
+        }
+        let len = ar.len();
+        for i in 0..len {
+            let e = ExprId(i as u32);
+            let again = match ar.node(e) {
+                Node::Const(bits) => ar.constant(f64::from_bits(bits)),
+                Node::Sym(s) => ar.sym(s),
+                Node::Time => ar.time(),
+                Node::Unary(_, _) | Node::Binary(..) | Node::Rel { .. } | Node::If(..) => {
+                    let n = ar.node(e);
+                    ar.intern(n)
+                }
+                Node::Call { .. } => e,
+            };
+            assert_eq!(again, e);
+        }
+        assert_eq!(ar.len(), len);
+        for &root in ids.iter().rev().step_by(997) {
+            // Naive closure by repeated scanning.
+            let mut set = std::collections::BTreeSet::new();
+            let mut todo = vec![root];
+            while let Some(e) = todo.pop() {
+                if set.insert(e) {
+                    todo.extend(ar.node(e).children(&ar));
+                }
+            }
+            let naive: Vec<ExprId> = set.iter().copied().collect();
+            assert_eq!(ar.reachable(&[root]), naive);
+            let mut syms: Vec<SymId> = naive.iter().filter_map(|&e| ar.as_sym(e)).collect();
+            syms.sort_unstable();
+            let mut got = Vec::new();
+            ar.symbols(root, &mut got);
+            assert_eq!(got, syms);
+            let time = naive.iter().any(|&e| matches!(ar.node(e), Node::Time));
+            assert_eq!(ar.depends_on_time(root), time);
+        }
+        // Large root sets (the scan path of the sort).
+        let all = ar.reachable(&ids);
+        assert!(all.windows(2).all(|w| w[0] < w[1]));
+        let mut many = Vec::new();
+        ar.reachable_into(&ids[..10], &mut many);
+        assert!(many.windows(2).all(|w| w[0] < w[1]));
+        // A clone has its own (empty) scratch buffers and the same contents.
+        let cl = ar.clone();
+        assert_eq!(cl.reachable(&ids), all);
     }
 }

@@ -1,9 +1,27 @@
 //! Symbolic differentiation: partial derivatives with respect to a symbol and total time
 //! derivatives, both by one forward sweep over the DAG in topological (id) order.
 
-use rustc_hash::FxHashMap;
-
 use crate::arena::{Arena, Binary, ExprId, Node, RelOp, SymId, Unary};
+use crate::scratch::Scratch;
+
+/// Sparse partial derivatives of several expressions (see [`Arena::jacobian`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SparseJacobian {
+    row_ptr: Vec<usize>,
+    entries: Vec<(SymId, ExprId)>,
+}
+
+impl SparseJacobian {
+    /// Number of rows (roots).
+    pub fn n_rows(&self) -> usize {
+        self.row_ptr.len().saturating_sub(1)
+    }
+
+    /// The nonzero partials `(symbol, derivative)` of row `i`, ascending by symbol.
+    pub fn row(&self, i: usize) -> &[(SymId, ExprId)] {
+        &self.entries[self.row_ptr[i]..self.row_ptr[i + 1]]
+    }
+}
 
 /// Error of symbolic differentiation.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -16,12 +34,6 @@ pub enum DiffError {
         /// Argument index.
         arg: usize,
     },
-}
-
-/// The derivative of node `n` computed so far; nodes left out (they do not depend on the
-/// differentiation variable) have derivative zero.
-fn get(d: &FxHashMap<ExprId, ExprId>, n: ExprId, zero: ExprId) -> ExprId {
-    d.get(&n).copied().unwrap_or(zero)
 }
 
 impl Arena {
@@ -42,17 +54,33 @@ impl Arena {
     /// contents) as `wrt.iter().map(|&w| self.diff(e, w))`, from one traversal of `e`, each partial
     /// visiting only the nodes that depend on its symbol (the others differentiate to zero).
     ///
+    /// [`Arena::partials`] gives equal values with far less work for many symbols.
+    ///
     /// # Errors
     /// As [`Arena::diff`], at the first symbol (in `wrt` order) whose partial fails.
     pub fn gradient(&mut self, e: ExprId, wrt: &[SymId]) -> Result<Vec<ExprId>, DiffError> {
-        let order = self.reachable(&[e]);
+        let mut sc = self.scratch.take_mut();
+        let r = self.gradient_with(e, wrt, &mut sc);
+        self.scratch.give_mut(sc);
+        r
+    }
+
+    fn gradient_with(
+        &mut self,
+        e: ExprId,
+        wrt: &[SymId],
+        sc: &mut Scratch,
+    ) -> Result<Vec<ExprId>, DiffError> {
+        let mut order = Vec::new();
+        self.collect(&[e], sc, &mut order);
+        sc.number(&order);
         let zero = self.zero();
         let one = self.one();
         let mut out = Vec::with_capacity(wrt.len());
         let mut deps = vec![0u64; order.len()];
+        let mut d = vec![zero; order.len()];
         for chunk in wrt.chunks(64) {
-            // Bit j of deps[i]: node order[i] depends on chunk[j]. Children precede parents in
-            // `order` (ascending ids), and `order` is sorted, so a child's index is a binary search.
+            // Bit j of deps[i]: node order[i] depends on chunk[j]. Children precede parents.
             for i in 0..order.len() {
                 let mut m = 0u64;
                 match self.node(order[i]) {
@@ -65,9 +93,7 @@ impl Arena {
                     }
                     node => {
                         for c in node.children(self) {
-                            if let Ok(k) = order.binary_search(&c) {
-                                m |= deps[k];
-                            }
+                            m |= deps[sc.pos_of(c)];
                         }
                     }
                 }
@@ -75,18 +101,399 @@ impl Arena {
             }
             for (j, &w) in chunk.iter().enumerate() {
                 let bit = 1u64 << j;
-                let mut d: FxHashMap<ExprId, ExprId> = FxHashMap::default();
                 let mut seed = |s: SymId| if s == w { one } else { zero };
                 for (i, &n) in order.iter().enumerate() {
                     if deps[i] & bit != 0 {
-                        let dn = self.derivative_of_node(n, &d, &mut seed, zero, zero)?;
-                        d.insert(n, dn);
+                        // Nodes without the bit differentiate to zero; their slot is stale.
+                        let get = |x: ExprId| {
+                            let k = sc.pos_of(x);
+                            if deps[k] & bit != 0 {
+                                d[k]
+                            } else {
+                                zero
+                            }
+                        };
+                        let dn = self.derivative_of_node(n, &get, &mut seed, zero, zero)?;
+                        d[i] = dn;
                     }
                 }
-                out.push(get(&d, e, zero));
+                let last = order.len() - 1;
+                out.push(if deps[last] & bit != 0 { d[last] } else { zero });
             }
         }
         Ok(out)
+    }
+
+    /// The sparse Jacobian of several expressions: for every root, the nonzero partials
+    /// `(s, ∂root/∂s)` over the symbols `s` with `is_wrt(s)`, ascending by symbol. A partial that
+    /// is the constant 0 is left out.
+    ///
+    /// The expressions are those of [`Arena::gradient`] (forward mode: the derivative of a node
+    /// with respect to `s` is built from the derivatives of its children), but every node of the
+    /// union of the roots is differentiated once for all its symbols (its sparse gradient is kept
+    /// for its parents), instead of once per root and symbol: subexpressions shared by many roots
+    /// cost nothing after the first.
+    ///
+    /// # Errors
+    /// When a call's partial function cannot be applied (see [`DiffError`]).
+    pub fn jacobian(
+        &mut self,
+        roots: &[ExprId],
+        is_wrt: &mut dyn FnMut(SymId) -> bool,
+    ) -> Result<SparseJacobian, DiffError> {
+        let mut sc = self.scratch.take_mut();
+        let r = self.jacobian_with(roots, is_wrt, &mut sc);
+        self.scratch.give_mut(sc);
+        r
+    }
+
+    fn jacobian_with(
+        &mut self,
+        roots: &[ExprId],
+        is_wrt: &mut dyn FnMut(SymId) -> bool,
+        sc: &mut Scratch,
+    ) -> Result<SparseJacobian, DiffError> {
+        let zero = self.zero();
+        let one = self.one();
+        let mut order = Vec::new();
+        self.collect(roots, sc, &mut order);
+        sc.number(&order);
+        // The sparse gradient of order[i] is ent[range[i].0..range[i].1], ascending by symbol.
+        let mut ent: Vec<(SymId, ExprId)> = Vec::new();
+        let mut range: Vec<(u32, u32)> = Vec::with_capacity(order.len());
+        let mut union: Vec<SymId> = Vec::new();
+        let mut children: Vec<ExprId> = Vec::new();
+        // needed[i]: some root's derivative reads the derivative of order[i]. Conditions of `if`,
+        // operands of relations and of piecewise-constant operations are read by none, so their
+        // subtrees (unless shared with a needed use) are not differentiated at all.
+        let mut needed = vec![false; order.len()];
+        for &r in roots {
+            needed[sc.pos_of(r)] = true;
+        }
+        for i in (0..order.len()).rev() {
+            if !needed[i] {
+                continue;
+            }
+            match self.node(order[i]) {
+                Node::Const(_)
+                | Node::Sym(_)
+                | Node::Time
+                | Node::Rel { .. }
+                | Node::Unary(Unary::Sign | Unary::Not, _)
+                | Node::Binary(Binary::And | Binary::Or, _, _) => {}
+                Node::Unary(_, a) => needed[sc.pos_of(a)] = true,
+                Node::Binary(_, a, b) | Node::If(_, a, b) => {
+                    needed[sc.pos_of(a)] = true;
+                    needed[sc.pos_of(b)] = true;
+                }
+                Node::Call { start, len, .. } => {
+                    for &x in &self.args[start as usize..(start + len) as usize] {
+                        needed[sc.pos_of(x)] = true;
+                    }
+                }
+            }
+        }
+        let mut no_seed = |_: SymId| zero;
+        for (i, &n) in order.iter().enumerate() {
+            let start = ent.len() as u32;
+            if !needed[i] {
+                range.push((start, start));
+                continue;
+            }
+            let node = self.node(n);
+            if let Node::Sym(s) = node {
+                if is_wrt(s) {
+                    ent.push((s, one));
+                }
+                range.push((start, ent.len() as u32));
+                continue;
+            }
+            if matches!(node, Node::Const(_) | Node::Time | Node::Rel { .. }) {
+                range.push((start, start));
+                continue;
+            }
+            children.clear();
+            children.extend(node.children(self));
+            if let Node::If(c, _, _) = node {
+                // The condition's derivative is never used (an `if` differentiates to a selection
+                // of its branches' derivatives).
+                if let Some(k) = children.iter().position(|&x| x == c) {
+                    children.remove(k);
+                }
+            }
+            union.clear();
+            for &c in &children {
+                let (a, b) = range[sc.pos_of(c)];
+                union.extend(ent[a as usize..b as usize].iter().map(|&(s, _)| s));
+            }
+            if children.len() > 1 {
+                union.sort_unstable();
+                union.dedup();
+            }
+            for &s in &union {
+                let get = |x: ExprId| {
+                    let (a, b) = range[sc.pos_of(x)];
+                    let g = &ent[a as usize..b as usize];
+                    match g.binary_search_by_key(&s, |&(t, _)| t) {
+                        Ok(k) => g[k].1,
+                        Err(_) => zero,
+                    }
+                };
+                let dn = self.derivative_of_node(n, &get, &mut no_seed, zero, zero)?;
+                if dn != zero {
+                    ent.push((s, dn));
+                }
+            }
+            range.push((start, ent.len() as u32));
+        }
+        let mut row_ptr = Vec::with_capacity(roots.len() + 1);
+        let mut entries = Vec::new();
+        row_ptr.push(0);
+        for &r in roots {
+            let (a, b) = range[sc.pos_of(r)];
+            entries.extend_from_slice(&ent[a as usize..b as usize]);
+            row_ptr.push(entries.len());
+        }
+        Ok(SparseJacobian { row_ptr, entries })
+    }
+
+    /// The partials `∂e/∂w` for every `w` in `wrt`, by reverse mode: one backward sweep over `e`
+    /// propagates adjoints `∂e/∂n` from the root to the symbols, creating about two nodes per
+    /// edge of `e` that lies on a path to a symbol of `wrt`, instead of one forward pass per
+    /// symbol ([`Arena::gradient`]). The results equal the forward partials in value (they are
+    /// exact symbolic derivatives, organized differently, so the expressions and their rounding
+    /// may differ); a partial that is identically zero by structure is the constant 0 in both.
+    ///
+    /// Calls, branches and relations follow the same rules as [`Arena::diff`]: relations,
+    /// `sign`, `not`, `and`, `or` pass no adjoint; `if` and `min`/`max` pass it to the selected
+    /// branch through a non-event selection; a call argument whose function has no partial gets
+    /// none.
+    ///
+    /// # Errors
+    /// When a call's partial function cannot be applied (see [`DiffError`]).
+    pub fn partials(&mut self, e: ExprId, wrt: &[SymId]) -> Result<Vec<ExprId>, DiffError> {
+        let mut sc = self.scratch.take_mut();
+        let r = self.partials_with(e, wrt, &mut sc);
+        self.scratch.give_mut(sc);
+        r
+    }
+
+    fn partials_with(
+        &mut self,
+        e: ExprId,
+        wrt: &[SymId],
+        sc: &mut Scratch,
+    ) -> Result<Vec<ExprId>, DiffError> {
+        let zero = self.zero();
+        let one = self.one();
+        if wrt.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut order = Vec::new();
+        self.collect(&[e], sc, &mut order);
+        sc.number(&order);
+        // dep[i]: order[i] depends on a symbol of `wrt`; adjoints flow only into such nodes, so
+        // subexpressions of parameters and other unknowns cost nothing.
+        let mut wanted: Vec<SymId> = wrt.to_vec();
+        wanted.sort_unstable();
+        let mut dep = vec![false; order.len()];
+        for i in 0..order.len() {
+            dep[i] = match self.node(order[i]) {
+                Node::Const(_) | Node::Time => false,
+                Node::Sym(s) => wanted.binary_search(&s).is_ok(),
+                Node::Unary(_, a) => dep[sc.pos_of(a)],
+                Node::Binary(_, a, b) | Node::Rel { a, b, .. } => {
+                    dep[sc.pos_of(a)] || dep[sc.pos_of(b)]
+                }
+                Node::If(c, a, b) => dep[sc.pos_of(c)] || dep[sc.pos_of(a)] || dep[sc.pos_of(b)],
+                Node::Call { start, len, .. } => self.args[start as usize..(start + len) as usize]
+                    .iter()
+                    .any(|&x| dep[sc.pos_of(x)]),
+            };
+        }
+        let last = order.len() - 1;
+        let mut adj = vec![zero; order.len()];
+        adj[last] = one;
+        let mut contrib: Vec<(ExprId, ExprId)> = Vec::new();
+        let mut args: Vec<ExprId> = Vec::new();
+        for i in (0..order.len()).rev() {
+            let a = adj[i];
+            if !dep[i] || a == zero {
+                continue;
+            }
+            contrib.clear();
+            self.backprop(order[i], a, &|c| dep[sc.pos_of(c)], &mut contrib, &mut args)?;
+            for &(c, v) in &contrib {
+                let k = sc.pos_of(c);
+                adj[k] = self.add(adj[k], v);
+            }
+        }
+        Ok(wrt
+            .iter()
+            .map(|&w| match self.find_sym(w) {
+                Some(s) if sc.is_marked(s) => adj[sc.pos_of(s)],
+                _ => zero,
+            })
+            .collect())
+    }
+
+    /// One step of reverse mode: for node `n` with adjoint `a` (`∂root/∂n`), pushes on `out` the
+    /// contribution `a * ∂n/∂c` for every child `c` with `dep(c)` through which derivatives flow
+    /// (not into relations, conditions or piecewise-constant operations; a call argument whose
+    /// function has no partial gets none), in the rules of [`Arena::diff`]. A child used twice gets
+    /// two contributions.
+    fn backprop(
+        &mut self,
+        n: ExprId,
+        a: ExprId,
+        dep: &dyn Fn(ExprId) -> bool,
+        out: &mut Vec<(ExprId, ExprId)>,
+        args: &mut Vec<ExprId>,
+    ) -> Result<(), DiffError> {
+        let zero = self.zero();
+        let one = self.one();
+        macro_rules! push {
+            ($child:expr, $contrib:expr) => {{
+                let c = $child;
+                if dep(c) {
+                    let v = $contrib;
+                    out.push((c, v));
+                }
+            }};
+        }
+        match self.node(n) {
+            Node::Const(_) | Node::Sym(_) | Node::Time | Node::Rel { .. } => {}
+            Node::Unary(op, x) => {
+                if !dep(x) {
+                    return Ok(());
+                }
+                let c = match op {
+                    Unary::Neg => self.neg(a),
+                    Unary::Exp => self.mul(a, n),
+                    Unary::Log => self.div(a, x),
+                    Unary::Sqrt => {
+                        let two_s = self.scale(2.0, n);
+                        self.div(a, two_s)
+                    }
+                    Unary::Sin => {
+                        let f1 = self.unary(Unary::Cos, x);
+                        self.mul(f1, a)
+                    }
+                    Unary::Cos => {
+                        let s = self.unary(Unary::Sin, x);
+                        let f1 = self.neg(s);
+                        self.mul(f1, a)
+                    }
+                    Unary::Tan => {
+                        let t2 = self.mul(n, n);
+                        let f1 = self.add(one, t2);
+                        self.mul(f1, a)
+                    }
+                    Unary::Atan => {
+                        let x2 = self.mul(x, x);
+                        let den = self.add(one, x2);
+                        self.div(a, den)
+                    }
+                    Unary::Tanh => {
+                        let t2 = self.mul(n, n);
+                        let f1 = self.sub(one, t2);
+                        self.mul(f1, a)
+                    }
+                    Unary::Abs => {
+                        let f1 = self.unary(Unary::Sign, x);
+                        self.mul(f1, a)
+                    }
+                    Unary::Sign | Unary::Not => return Ok(()),
+                };
+                push!(x, c);
+            }
+            Node::Binary(op, x, y) => match op {
+                Binary::Add => {
+                    push!(x, a);
+                    push!(y, a);
+                }
+                Binary::Sub => {
+                    push!(x, a);
+                    push!(y, self.neg(a));
+                }
+                Binary::Mul => {
+                    push!(x, self.mul(a, y));
+                    push!(y, self.mul(x, a));
+                }
+                Binary::Div => {
+                    // n = x / y: dn/dx = 1/y, dn/dy = -n/y.
+                    push!(x, self.div(a, y));
+                    push!(y, {
+                        let t = self.mul(n, a);
+                        let q = self.div(t, y);
+                        self.neg(q)
+                    });
+                }
+                Binary::Pow => {
+                    push!(x, {
+                        let t = if let Some(c) = self.as_const(y) {
+                            let cm1 = self.constant(c - 1.0);
+                            let p = self.pow(x, cm1);
+                            self.scale(c, p)
+                        } else {
+                            let bm1 = self.sub(y, one);
+                            let p = self.pow(x, bm1);
+                            self.mul(y, p)
+                        };
+                        self.mul(t, a)
+                    });
+                    push!(y, {
+                        let l = self.unary(Unary::Log, x);
+                        let t = self.mul(n, l);
+                        self.mul(t, a)
+                    });
+                }
+                Binary::Atan2 => {
+                    // n = atan2(x, y): dn/dx = y / (x^2 + y^2), dn/dy = -x / (x^2 + y^2).
+                    let x2 = self.mul(x, x);
+                    let y2 = self.mul(y, y);
+                    let den = self.add(x2, y2);
+                    let q = self.div(a, den);
+                    push!(x, self.mul(y, q));
+                    push!(y, {
+                        let t = self.mul(x, q);
+                        self.neg(t)
+                    });
+                }
+                Binary::Min | Binary::Max => {
+                    let rel = if op == Binary::Min {
+                        RelOp::Lt
+                    } else {
+                        RelOp::Gt
+                    };
+                    let c = self.relation(rel, x, y, false);
+                    push!(x, self.if_then_else(c, a, zero));
+                    push!(y, self.if_then_else(c, zero, a));
+                }
+                Binary::And | Binary::Or => {}
+            },
+            Node::If(c, x, y) => {
+                push!(x, self.if_then_else(c, a, zero));
+                push!(y, self.if_then_else(c, zero, a));
+            }
+            Node::Call { func, start, len } => {
+                args.clear();
+                args.extend_from_slice(&self.args[start as usize..(start + len) as usize]);
+                let f = self.func(func).clone();
+                for (k, &arg) in args.iter().enumerate() {
+                    if !dep(arg) {
+                        continue;
+                    }
+                    let Some(p) = f.partial(k) else { continue };
+                    let pe = self.call(p, &args).map_err(|_| DiffError::NoPartial {
+                        func: f.name().to_string(),
+                        arg: k,
+                    })?;
+                    push!(arg, self.mul(pe, a));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The total time derivative `de/dt`, where `der(s)` returns the expression for the time
@@ -114,21 +521,37 @@ impl Arena {
         seed: &mut dyn FnMut(SymId) -> ExprId,
         dtime: ExprId,
     ) -> Result<ExprId, DiffError> {
-        let order = self.reachable(&[e]);
-        let zero = self.zero();
-        let mut d: FxHashMap<ExprId, ExprId> = FxHashMap::default();
-        d.reserve(order.len());
-        for n in order {
-            let dn = self.derivative_of_node(n, &d, seed, dtime, zero)?;
-            d.insert(n, dn);
-        }
-        Ok(d[&e])
+        let mut sc = self.scratch.take_mut();
+        let r = self.derivative_with(e, seed, dtime, &mut sc);
+        self.scratch.give_mut(sc);
+        r
     }
 
+    fn derivative_with(
+        &mut self,
+        e: ExprId,
+        seed: &mut dyn FnMut(SymId) -> ExprId,
+        dtime: ExprId,
+        sc: &mut Scratch,
+    ) -> Result<ExprId, DiffError> {
+        let mut order = Vec::new();
+        self.collect(&[e], sc, &mut order);
+        sc.number(&order);
+        let zero = self.zero();
+        let mut d: Vec<ExprId> = Vec::with_capacity(order.len());
+        for &n in &order {
+            let get = |x: ExprId| d[sc.pos_of(x)];
+            let dn = self.derivative_of_node(n, &get, seed, dtime, zero)?;
+            d.push(dn);
+        }
+        Ok(*d.last().expect("a root is reachable from itself"))
+    }
+
+    /// The derivative of node `n`, given the derivatives `d(child)` of its children.
     fn derivative_of_node(
         &mut self,
         n: ExprId,
-        d: &FxHashMap<ExprId, ExprId>,
+        d: &dyn Fn(ExprId) -> ExprId,
         seed: &mut dyn FnMut(SymId) -> ExprId,
         dtime: ExprId,
         zero: ExprId,
@@ -140,7 +563,7 @@ impl Arena {
             Node::Time => dtime,
             Node::Rel { .. } => zero,
             Node::Unary(op, a) => {
-                let da = get(d, a, zero);
+                let da = d(a);
                 if da == zero {
                     return Ok(zero);
                 }
@@ -183,7 +606,7 @@ impl Arena {
                 self.mul(f1, da)
             }
             Node::Binary(op, a, b) => {
-                let (da, db) = (get(d, a, zero), get(d, b, zero));
+                let (da, db) = (d(a), d(b));
                 if da == zero && db == zero {
                     return Ok(zero);
                 }
@@ -225,7 +648,7 @@ impl Arena {
                 }
             }
             Node::If(c, a, b) => {
-                let (da, db) = (get(d, a, zero), get(d, b, zero));
+                let (da, db) = (d(a), d(b));
                 self.if_then_else(c, da, db)
             }
             Node::Call { func, .. } => {
@@ -233,7 +656,7 @@ impl Arena {
                 let f = self.func(func).clone();
                 let mut terms = Vec::new();
                 for (i, &arg) in args.iter().enumerate() {
-                    let darg = get(d, arg, zero);
+                    let darg = d(arg);
                     if darg == zero {
                         continue;
                     }
@@ -396,5 +819,266 @@ mod tests {
             .unwrap();
         let v = ar.eval(de, &mut |s| if s == SymId(0) { 2.0 } else { 3.0 }, 5.0);
         assert_eq!(v, 3.0 * 5.0 + 2.0);
+    }
+
+    /// A tiny deterministic generator for test points (no extra dependency).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Expressions over x0..x3 using every node kind: all unary and binary operations, relations
+    /// (event and live), if, min/max, pow with constant and symbolic exponents, calls (with a zero
+    /// partial too), shared subexpressions and a symbol that only reaches the root through
+    /// piecewise-constant nodes.
+    fn every_kind(ar: &mut Arena) -> Vec<ExprId> {
+        use std::sync::Arc;
+        let x: Vec<ExprId> = (0..4).map(|k| ar.sym(SymId(k))).collect();
+        let p = ar.sym(SymId(9));
+        let cube2 = crate::FnExternal::new(
+            "f_x",
+            2,
+            |a| 3.0 * a[0] * a[0] * a[1],
+            vec![
+                Some(Arc::new(crate::FnExternal::new(
+                    "f_xx",
+                    2,
+                    |a| 6.0 * a[0] * a[1],
+                    vec![None, None],
+                )) as _),
+                Some(Arc::new(crate::FnExternal::new(
+                    "f_xy",
+                    2,
+                    |a| 3.0 * a[0] * a[0],
+                    vec![None, None],
+                )) as _),
+            ],
+        );
+        let dfy = crate::FnExternal::new(
+            "f_y",
+            2,
+            |a| a[0].powi(3),
+            vec![
+                Some(Arc::new(crate::FnExternal::new(
+                    "f_xy",
+                    2,
+                    |a| 3.0 * a[0] * a[0],
+                    vec![None, None],
+                )) as _),
+                None,
+            ],
+        );
+        let f = Arc::new(crate::FnExternal::new(
+            "f",
+            2,
+            |a| a[0].powi(3) * a[1],
+            vec![Some(Arc::new(cube2) as _), Some(Arc::new(dfy) as _)],
+        ));
+        // g(a, b) = a + 7 (no partial in b: constant in it).
+        let g = Arc::new(crate::FnExternal::new(
+            "g",
+            2,
+            |a| a[0] + 7.0,
+            vec![
+                Some(Arc::new(crate::FnExternal::new("one", 2, |_| 1.0, vec![None, None])) as _),
+                None,
+            ],
+        ));
+        let mut v = Vec::new();
+        let x01 = ar.mul(x[0], x[1]);
+        let sh = ar.add(x01, p);
+        for op in [
+            Unary::Neg,
+            Unary::Exp,
+            Unary::Log,
+            Unary::Sqrt,
+            Unary::Sin,
+            Unary::Cos,
+            Unary::Tan,
+            Unary::Atan,
+            Unary::Tanh,
+            Unary::Abs,
+            Unary::Sign,
+            Unary::Not,
+        ] {
+            let u = ar.unary(op, sh);
+            v.push(ar.mul(u, x[2]));
+        }
+        for op in [
+            Binary::Add,
+            Binary::Sub,
+            Binary::Mul,
+            Binary::Div,
+            Binary::Pow,
+            Binary::Atan2,
+            Binary::Min,
+            Binary::Max,
+            Binary::And,
+            Binary::Or,
+        ] {
+            let a = ar.binary(op, sh, x[2]);
+            let b = ar.binary(op, x[3], a);
+            v.push(ar.add(b, x[0]));
+        }
+        let c2 = ar.constant(2.5);
+        let pw = ar.pow(sh, c2);
+        v.push(ar.mul(pw, x[3]));
+        let ev = ar.relation(RelOp::Gt, x[0], x[1], true);
+        let live = ar.relation(RelOp::Le, x[2], x[3], false);
+        let i1 = ar.if_then_else(ev, sh, x[2]);
+        let i2 = ar.if_then_else(live, i1, x[3]);
+        v.push(ar.mul(i2, sh));
+        let fc = ar.call(f.clone(), &[sh, x[2]]).unwrap();
+        let fc2 = ar.call(f, &[x[3], fc]).unwrap();
+        v.push(ar.sub(fc2, sh));
+        let gc = ar.call(g, &[x[1], x[2]]).unwrap();
+        v.push(ar.mul(gc, x[0]));
+        // x3 only through a relation: structurally zero partial.
+        let rel = ar.relation(RelOp::Lt, x[3], p, false);
+        let sel = ar.if_then_else(rel, x01, x[2]);
+        v.push(sel);
+        // A deep chain sharing nodes (many adjoint contributions into one node).
+        let mut acc = sh;
+        for k in 0..20 {
+            let t = ar.mul(acc, x[k % 4]);
+            let s = ar.unary(Unary::Sin, t);
+            acc = ar.add(acc, s);
+        }
+        v.push(acc);
+        v
+    }
+
+    #[test]
+    fn reverse_partials_equal_forward_partials() {
+        let mut ar = Arena::new();
+        let exprs = every_kind(&mut ar);
+        let wrt = [SymId(3), SymId(0), SymId(2), SymId(1), SymId(5)];
+        let mut rng = Lcg(42);
+        for &e in &exprs {
+            let fwd: Vec<ExprId> = wrt.iter().map(|&w| ar.diff(e, w).unwrap()).collect();
+            let rev = ar.partials(e, &wrt).unwrap();
+            assert_eq!(rev.len(), wrt.len());
+            for (k, (&f, &r)) in fwd.iter().zip(&rev).enumerate() {
+                // The same structural zeros (codegen drops constant-zero entries).
+                assert_eq!(
+                    ar.as_const(f) == Some(0.0),
+                    ar.as_const(r) == Some(0.0),
+                    "structural zero of partial {k} of {}",
+                    ar.display(e, &|s| format!("x{}", s.0))
+                );
+                for _ in 0..20 {
+                    let at: Vec<f64> = (0..10).map(|_| 0.2 + 1.5 * rng.next()).collect();
+                    let fv = ar.eval(f, &mut |s| at[s.0 as usize], 0.3);
+                    let rv = ar.eval(r, &mut |s| at[s.0 as usize], 0.3);
+                    assert!(
+                        (fv - rv).abs() <= 1e-12 * fv.abs().max(1.0)
+                            || (fv.is_nan() && rv.is_nan()),
+                        "partial {k} of {}: forward {fv} reverse {rv}",
+                        ar.display(e, &|s| format!("x{}", s.0))
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn reverse_partials_edge_cases() {
+        let mut ar = Arena::new();
+        let x = ar.sym(SymId(0));
+        let c = ar.constant(3.0);
+        // No symbols asked; a constant root; the root itself a symbol; a symbol absent from e and
+        // one absent from the arena.
+        assert!(ar.partials(x, &[]).unwrap().is_empty());
+        let zero = ar.zero();
+        let one = ar.one();
+        assert_eq!(ar.partials(c, &[SymId(0)]).unwrap(), vec![zero]);
+        assert_eq!(
+            ar.partials(x, &[SymId(0), SymId(7)]).unwrap(),
+            vec![one, zero]
+        );
+        let y = ar.sym(SymId(1));
+        assert_eq!(ar.partials(y, &[SymId(0)]).unwrap(), vec![zero]);
+        // x * x accumulates two contributions into x.
+        let xx = ar.mul(x, x);
+        let d = ar.partials(xx, &[SymId(0)]).unwrap()[0];
+        assert_eq!(ar.eval(d, &mut |_| 1.5, 0.0), 3.0);
+    }
+
+    #[test]
+    fn gradient_and_derivative_match_finite_differences_on_every_kind() {
+        let mut ar = Arena::new();
+        let exprs = every_kind(&mut ar);
+        let at = [0.7, 1.3, 0.9, 1.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.4];
+        for &e in &exprs {
+            let g = ar
+                .gradient(e, &[SymId(0), SymId(1), SymId(2), SymId(3)])
+                .unwrap();
+            for (i, &de) in g.iter().enumerate() {
+                let exact = ar.eval(de, &mut |s| at[s.0 as usize], 0.0);
+                let approx = fd(&ar, e, &at, i);
+                assert!(
+                    (exact - approx).abs() <= 1e-5 * exact.abs().max(1.0),
+                    "d/d{i} of {}: exact {exact} fd {approx}",
+                    ar.display(e, &|s| format!("x{}", s.0))
+                );
+            }
+        }
+    }
+
+    /// `jacobian` over many roots gives, per root, exactly the nonzero partials of `gradient`,
+    /// with bitwise equal values (the same expressions, up to operand order of commutative
+    /// operations).
+    #[test]
+    fn jacobian_is_gradient_per_root() {
+        let mut ar = Arena::new();
+        let exprs = every_kind(&mut ar);
+        let wanted = [SymId(0), SymId(1), SymId(2), SymId(3)];
+        let mut g_ar = ar.clone();
+        let jac = ar.jacobian(&exprs, &mut |s| wanted.contains(&s)).unwrap();
+        assert_eq!(jac.n_rows(), exprs.len());
+        let mut rng = Lcg(7);
+        for (i, &e) in exprs.iter().enumerate() {
+            let mut syms = Vec::new();
+            g_ar.symbols(e, &mut syms);
+            syms.retain(|s| wanted.contains(s));
+            let g = g_ar.gradient(e, &syms).unwrap();
+            let expected: Vec<(SymId, ExprId)> = syms
+                .iter()
+                .zip(&g)
+                .filter(|&(_, &d)| g_ar.as_const(d) != Some(0.0))
+                .map(|(&s, &d)| (s, d))
+                .collect();
+            let row = jac.row(i);
+            assert_eq!(
+                row.iter().map(|e| e.0).collect::<Vec<_>>(),
+                expected.iter().map(|e| e.0).collect::<Vec<_>>(),
+                "pattern of row {i}"
+            );
+            for _ in 0..10 {
+                let at: Vec<f64> = (0..10).map(|_| 0.2 + 1.5 * rng.next()).collect();
+                for (&(_, d1), &(_, d2)) in row.iter().zip(&expected) {
+                    let v1 = ar.eval(d1, &mut |s| at[s.0 as usize], 0.0);
+                    let v2 = g_ar.eval(d2, &mut |s| at[s.0 as usize], 0.0);
+                    assert!(
+                        v1 == v2 || (v1.is_nan() && v2.is_nan()),
+                        "row {i}: {v1} vs {v2}"
+                    );
+                }
+            }
+        }
+        // A root that is a wanted symbol, an unwanted one, and a constant.
+        let x = ar.sym(SymId(0));
+        let p = ar.sym(SymId(9));
+        let c = ar.constant(2.0);
+        let one = ar.one();
+        let j = ar.jacobian(&[x, p, c], &mut |s| s == SymId(0)).unwrap();
+        assert_eq!(j.row(0), &[(SymId(0), one)]);
+        assert!(j.row(1).is_empty() && j.row(2).is_empty());
     }
 }

@@ -20,12 +20,13 @@ mod display;
 mod external;
 pub mod parse;
 mod program;
+mod scratch;
 mod table;
 
 pub use arena::{
     eval_binary, eval_unary, Arena, Binary, ExprId, FuncId, Node, RelOp, SymId, Unary,
 };
-pub use diff::DiffError;
+pub use diff::{DiffError, SparseJacobian};
 pub use external::{max_partial_error, ExternalFunction, FnExternal};
 pub use program::{EvalContext, Program, ProgramError, RelationTable, Slot, Workspace};
 pub use table::{Extrapolation, Table1D, Table2D, TableError};

@@ -15,6 +15,7 @@ use rustc_hash::FxHashMap;
 
 use crate::arena::{eval_binary, eval_unary, Arena, Binary, ExprId, Node, RelOp, SymId, Unary};
 use crate::external::ExternalFunction;
+use crate::scratch::Scratch;
 
 /// Where a symbol's value is read from: `banks[bank][index]`.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Hash)]
@@ -166,16 +167,32 @@ impl Program {
         slot: &mut dyn FnMut(SymId) -> Option<Slot>,
         relations: &RelationTable,
     ) -> Result<Program, ProgramError> {
-        let order = arena.reachable(outputs);
-        let mut reg: FxHashMap<ExprId, u32> = FxHashMap::default();
-        reg.reserve(order.len());
+        // Instruction i computes order[i], so a node's register is its position in the order: the
+        // scratch's position map replaces a hash map from node to register.
+        let mut sc = arena.scratch.take();
+        let mut order = Vec::new();
+        arena.collect(outputs, &mut sc, &mut order);
+        sc.number(&order);
+        let result = Self::compile_order(arena, &order, outputs, &sc, slot, relations);
+        arena.scratch.give(sc);
+        result
+    }
+
+    fn compile_order(
+        arena: &Arena,
+        order: &[ExprId],
+        outputs: &[ExprId],
+        sc: &Scratch,
+        slot: &mut dyn FnMut(SymId) -> Option<Slot>,
+        relations: &RelationTable,
+    ) -> Result<Program, ProgramError> {
         let mut instrs = Vec::with_capacity(order.len());
         let mut call_args = Vec::new();
         let mut funcs: Vec<Arc<dyn ExternalFunction>> = Vec::new();
-        let mut func_index: FxHashMap<u32, u32> = FxHashMap::default();
+        let mut func_index: Vec<u32> = Vec::new();
         let mut max_args = 0;
-        for e in order {
-            let r = |x: ExprId| reg[&x];
+        let r = |x: ExprId| sc.pos_of(x) as u32;
+        for &e in order {
             let ins = match arena.node(e) {
                 Node::Const(bits) => Instr::Const(f64::from_bits(bits)),
                 Node::Sym(s) => {
@@ -196,25 +213,28 @@ impl Program {
                 },
                 Node::If(c, a, b) => Instr::Select(r(c), r(a), r(b)),
                 Node::Call { func, .. } => {
-                    let fi = *func_index.entry(func.0).or_insert_with(|| {
+                    let k = func.0 as usize;
+                    if func_index.len() <= k {
+                        func_index.resize(k + 1, u32::MAX);
+                    }
+                    if func_index[k] == u32::MAX {
+                        func_index[k] = funcs.len() as u32;
                         funcs.push(arena.func(func).clone());
-                        (funcs.len() - 1) as u32
-                    });
+                    }
                     let args = arena.call_args(e);
                     let start = call_args.len() as u32;
                     call_args.extend(args.iter().map(|&a| r(a)));
                     max_args = max_args.max(args.len());
                     Instr::Call {
-                        func: fi,
+                        func: func_index[k],
                         args: start,
                         n: args.len() as u32,
                     }
                 }
             };
-            reg.insert(e, instrs.len() as u32);
             instrs.push(ins);
         }
-        let outputs = outputs.iter().map(|o| reg[o]).collect();
+        let outputs = outputs.iter().map(|&o| r(o)).collect();
         Ok(Program {
             instrs,
             outputs,
