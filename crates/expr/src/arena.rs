@@ -14,7 +14,6 @@
 use std::fmt;
 use std::sync::Arc;
 
-use hashbrown::HashTable;
 use rustc_hash::FxHashMap;
 
 use crate::external::ExternalFunction;
@@ -176,16 +175,95 @@ impl Node {
     }
 }
 
+/// The intern table: open addressing with linear probing over one array of `(hash, id)` words.
+///
+/// A slot is `hash32 << 32 | (id + 1)`, or 0 when empty. Probing reads consecutive words of one
+/// array, so a lookup usually touches one cache line of the table (plus the node it finds), where
+/// a split control-byte/slot table touches two; growing never reads `nodes`, the stored hash gives
+/// each entry's new position.
+#[derive(Clone, Default)]
+struct InternTable {
+    slots: Vec<u64>,
+    len: usize,
+    /// `64 - log2(slots.len())`: the position of a hash is the top bits of its Fibonacci spread.
+    shift: u32,
+}
+
+impl InternTable {
+    #[inline]
+    fn home(&self, h: u32) -> usize {
+        (u64::from(h).wrapping_mul(0x9e37_79b9_7f4a_7c15) >> self.shift) as usize
+    }
+
+    /// Makes room for one more entry (keeps the load at most 3/4), so that a slot returned by
+    /// [`InternTable::find`] stays valid for [`InternTable::insert_at`].
+    #[inline]
+    fn reserve_one(&mut self) {
+        if (self.len + 1) * 4 > self.slots.len() * 3 {
+            self.grow();
+        }
+    }
+
+    #[cold]
+    fn grow(&mut self) {
+        let cap = (self.slots.len() * 2).max(1024);
+        let old = std::mem::replace(&mut self.slots, vec![0; cap]);
+        self.shift = 64 - cap.trailing_zeros();
+        let mask = cap - 1;
+        for s in old {
+            if s != 0 {
+                let mut i = self.home((s >> 32) as u32);
+                while self.slots[i] != 0 {
+                    i = (i + 1) & mask;
+                }
+                self.slots[i] = s;
+            }
+        }
+    }
+
+    /// The id of the entry with hash `h` for which `eq(id)` holds, or the empty slot where it
+    /// belongs. Call [`InternTable::reserve_one`] first when the table may be empty.
+    #[inline]
+    fn find(&self, h: u32, mut eq: impl FnMut(u32) -> bool) -> Result<u32, usize> {
+        if self.slots.is_empty() {
+            return Err(usize::MAX);
+        }
+        let mask = self.slots.len() - 1;
+        let mut i = self.home(h);
+        loop {
+            let s = self.slots[i];
+            if s == 0 {
+                return Err(i);
+            }
+            if (s >> 32) as u32 == h {
+                let id = (s as u32) - 1;
+                if eq(id) {
+                    return Ok(id);
+                }
+            }
+            i = (i + 1) & mask;
+        }
+    }
+
+    /// Stores `id` with hash `h` in the empty `slot` found by [`InternTable::find`].
+    #[inline]
+    fn insert_at(&mut self, slot: usize, h: u32, id: u32) {
+        debug_assert_eq!(self.slots[slot], 0);
+        self.slots[slot] = (u64::from(h) << 32) | u64::from(id + 1);
+        self.len += 1;
+    }
+}
+
 /// The expression store. See the module documentation.
 ///
-/// Interning is one probe of `interned`, a table of `(node id, 32-bit node hash)` pairs (8 bytes
-/// per entry; the node itself is stored once, in `nodes`, and the stored hash lets the table grow
-/// and reject most mismatches without reading `nodes`). Calls are interned by function and
-/// argument *values* (their arguments live in the `args` pool), through the same table.
+/// Interning is one probe of `interned`, a table of `(32-bit node hash, node id)` words (the node
+/// itself is stored once, in `nodes`; the stored hash lets the table grow and reject mismatches
+/// without reading `nodes`). Calls are interned by function and argument *values* (their
+/// arguments live in the `args` pool), through the same table.
 #[derive(Default, Clone)]
 pub struct Arena {
     nodes: Vec<Node>,
-    interned: HashTable<(u32, u32)>,
+    interned: InternTable,
     pub(crate) args: Vec<ExprId>,
     funcs: Vec<Arc<dyn ExternalFunction>>,
     func_by_name: FxHashMap<String, FuncId>,
@@ -197,7 +275,7 @@ pub struct Arena {
 }
 
 /// Mixes two words into a hash (the folded multiply of foldhash/wyhash): every input bit reaches
-/// both the low bits (bucket index) and the high bits (hashbrown's control byte).
+/// the high 32 bits, which the intern table stores and spreads into a slot position.
 #[inline]
 fn fold_mul(a: u64, b: u64) -> u64 {
     let full =
@@ -234,13 +312,6 @@ fn node_hash(node: &Node, call_args: &[ExprId]) -> u64 {
         }
     };
     fold_mul(k0, k1)
-}
-
-/// The table hash of a node from its stored 32-bit hash: a bijective spread, so that both the
-/// low bits (bucket index) and the top 7 bits (hashbrown's control byte) vary.
-#[inline]
-fn table_hash(h32: u32) -> u64 {
-    u64::from(h32).wrapping_mul(0x9e37_79b9_7f4a_7c15)
 }
 
 /// The 32-bit hash stored next to a node's id.
@@ -316,10 +387,9 @@ impl Arena {
         let h = short_hash(&node, &[]);
         let nodes = &self.nodes;
         self.interned
-            .find(table_hash(h), |&(id, hs)| {
-                hs == h && nodes[id as usize] == node
-            })
-            .map(|&(id, _)| ExprId(id))
+            .find(h, |id| nodes[id as usize] == node)
+            .ok()
+            .map(ExprId)
     }
 
     /// Interns a node that is not a call (one table probe).
@@ -327,19 +397,25 @@ impl Arena {
     fn intern(&mut self, node: Node) -> ExprId {
         debug_assert!(!matches!(node, Node::Call { .. }));
         let h = short_hash(&node, &[]);
+        self.interned.reserve_one();
         let nodes = &self.nodes;
-        match self.interned.entry(
-            table_hash(h),
-            |&(id, hs)| hs == h && nodes[id as usize] == node,
-            |&(_, hs)| table_hash(hs),
-        ) {
-            hashbrown::hash_table::Entry::Occupied(o) => ExprId(o.get().0),
-            hashbrown::hash_table::Entry::Vacant(v) => {
-                let id = u32::try_from(self.nodes.len()).expect("more than 2^32 expression nodes");
-                v.insert((id, h));
+        match self.interned.find(h, |id| nodes[id as usize] == node) {
+            Ok(id) => ExprId(id),
+            Err(slot) => {
+                let id = self.next_id();
+                self.interned.insert_at(slot, h, id);
                 self.nodes.push(node);
                 ExprId(id)
             }
+        }
+    }
+
+    /// The id the next new node gets.
+    fn next_id(&self) -> u32 {
+        // `u32::MAX` is not an id: the table stores `id + 1`.
+        match u32::try_from(self.nodes.len()) {
+            Ok(id) if id < u32::MAX => id,
+            _ => panic!("more than 2^32 - 1 expression nodes"),
         }
     }
 
@@ -427,32 +503,23 @@ impl Arena {
             len,
         };
         let h = short_hash(&probe, args);
+        self.interned.reserve_one();
         let nodes = &self.nodes;
         let pool = &self.args;
-        let same = |&(id, hs): &(u32, u32)| {
-            hs == h
-                && match nodes[id as usize] {
-                    Node::Call {
-                        func,
-                        start,
-                        len: l,
-                    } => {
-                        func == fid
-                            && l == len
-                            && pool[start as usize..(start + l) as usize] == *args
-                    }
-                    _ => false,
-                }
+        let same = |id: u32| match nodes[id as usize] {
+            Node::Call {
+                func,
+                start,
+                len: l,
+            } => func == fid && l == len && pool[start as usize..(start + l) as usize] == *args,
+            _ => false,
         };
-        match self
-            .interned
-            .entry(table_hash(h), same, |&(_, hs)| table_hash(hs))
-        {
-            hashbrown::hash_table::Entry::Occupied(o) => ExprId(o.get().0),
-            hashbrown::hash_table::Entry::Vacant(v) => {
-                let id = u32::try_from(self.nodes.len()).expect("more than 2^32 expression nodes");
+        match self.interned.find(h, same) {
+            Ok(id) => ExprId(id),
+            Err(slot) => {
+                let id = self.next_id();
                 let start = u32::try_from(self.args.len()).expect("more than 2^32 call arguments");
-                v.insert((id, h));
+                self.interned.insert_at(slot, h, id);
                 self.args.extend_from_slice(args);
                 self.nodes.push(Node::Call {
                     func: fid,
@@ -1115,5 +1182,25 @@ mod tests {
         // A clone has its own (empty) scratch buffers and the same contents.
         let cl = ar.clone();
         assert_eq!(cl.reachable(&ids), all);
+    }
+
+    #[test]
+    fn intern_table_grows_and_finds_with_colliding_hashes() {
+        let mut t = InternTable::default();
+        assert_eq!(t.find(5, |_| true), Err(usize::MAX));
+        // Few distinct hashes: long probe runs, found by `eq`, across several growths.
+        let key = |id: u32| id % 7;
+        for id in 0..5000u32 {
+            t.reserve_one();
+            match t.find(key(id), |x| x == id) {
+                Err(slot) => t.insert_at(slot, key(id), id),
+                Ok(_) => panic!("{id} found before insertion"),
+            }
+        }
+        for id in 0..5000u32 {
+            assert_eq!(t.find(key(id), |x| x == id), Ok(id));
+        }
+        assert!(t.find(3, |x| x == 6000).is_err());
+        assert!(t.len * 4 <= t.slots.len() * 3);
     }
 }

@@ -485,7 +485,7 @@ impl Arena {
                         continue;
                     }
                     let Some(p) = f.partial(k) else { continue };
-                    let pe = self.call(p, &args).map_err(|_| DiffError::NoPartial {
+                    let pe = self.call(p, args).map_err(|_| DiffError::NoPartial {
                         func: f.name().to_string(),
                         arg: k,
                     })?;
