@@ -223,7 +223,7 @@ impl InternTable {
 
     /// The id of the entry with hash `h` for which `eq(id)` holds, or the empty slot where it
     /// belongs. Call [`InternTable::reserve_one`] first when the table may be empty.
-    #[inline]
+    #[inline(always)]
     fn find(&self, h: u32, mut eq: impl FnMut(u32) -> bool) -> Result<u32, usize> {
         if self.slots.is_empty() {
             return Err(usize::MAX);
@@ -276,7 +276,7 @@ pub struct Arena {
 
 /// Mixes two words into a hash (the folded multiply of foldhash/wyhash): every input bit reaches
 /// the high 32 bits, which the intern table stores and spreads into a slot position.
-#[inline]
+#[inline(always)]
 fn fold_mul(a: u64, b: u64) -> u64 {
     let full =
         u128::from(a ^ 0x243f_6a88_85a3_08d3).wrapping_mul(u128::from(b ^ 0x1319_8a2e_0370_7344));
@@ -284,7 +284,7 @@ fn fold_mul(a: u64, b: u64) -> u64 {
 }
 
 /// The hash of a node; a call hashes its function and argument values, not its pool position.
-#[inline]
+#[inline(always)]
 fn node_hash(node: &Node, call_args: &[ExprId]) -> u64 {
     let (k0, k1) = match *node {
         Node::Const(bits) => (0, bits),
@@ -315,7 +315,7 @@ fn node_hash(node: &Node, call_args: &[ExprId]) -> u64 {
 }
 
 /// The 32-bit hash stored next to a node's id.
-#[inline]
+#[inline(always)]
 fn short_hash(node: &Node, call_args: &[ExprId]) -> u32 {
     (node_hash(node, call_args) >> 32) as u32
 }
@@ -393,7 +393,7 @@ impl Arena {
     }
 
     /// Interns a node that is not a call (one table probe).
-    #[inline]
+    #[inline(always)]
     fn intern(&mut self, node: Node) -> ExprId {
         debug_assert!(!matches!(node, Node::Call { .. }));
         let h = short_hash(&node, &[]);
