@@ -149,7 +149,7 @@ pub fn t2t<S: AsRef<std::ffi::OsStr>>(cwd: &Path, args: &[S]) -> Run {
 }
 
 /// A fresh, empty directory for one test under the system temp dir (removed first if present).
-pub fn temp_dir(name: &str) -> PathBuf {
+pub fn temp_dir(name: &str) -> TempDir {
     static N: AtomicUsize = AtomicUsize::new(0);
     let dir = std::env::temp_dir().join(format!(
         "t2t-test-{}-{}-{name}",
@@ -158,7 +158,33 @@ pub fn temp_dir(name: &str) -> PathBuf {
     ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
+    TempDir(dir)
+}
+
+/// A scratch directory removed when dropped (a run writes result files of up to hundreds of MB,
+/// and repeated test runs must not fill the disk). Set `T2T_KEEP_TEST_DIRS=1` to keep them for
+/// inspection.
+pub struct TempDir(PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if std::env::var_os("T2T_KEEP_TEST_DIRS").is_none() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// Reads a CSV result file into `(header, rows)`.
