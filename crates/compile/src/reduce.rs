@@ -12,7 +12,7 @@
 //! eliminated variable is reconstructed for output from its expression, exactly.
 
 use rustc_hash::FxHashMap;
-use t2t_expr::{ExprId, Node, SymId};
+use t2t_expr::{ExprId, SymId};
 use t2t_structure as st;
 
 use crate::analyze::{Access, Dae};
@@ -59,97 +59,10 @@ impl SymMap {
     }
 }
 
-/// Reachability queries on the arena with a reusable mark table (a stamp per node, so a query
-/// costs the nodes it visits, without a hash set per call).
-#[derive(Default)]
-struct Reach {
-    mark: Vec<u32>,
-    stamp: u32,
-    stack: Vec<ExprId>,
-}
-
-impl Reach {
-    /// Whether the expression `e` contains the symbol `s`.
-    fn contains_sym(&mut self, arena: &t2t_expr::Arena, e: ExprId, s: SymId) -> bool {
-        if self.mark.len() < arena.len() {
-            self.mark.resize(arena.len(), 0);
-        }
-        self.stamp = self.stamp.wrapping_add(1);
-        if self.stamp == 0 {
-            self.mark.iter_mut().for_each(|x| *x = 0);
-            self.stamp = 1;
-        }
-        self.stack.clear();
-        self.stack.push(e);
-        self.mark[e.index()] = self.stamp;
-        while let Some(x) = self.stack.pop() {
-            let node = arena.node(x);
-            if node == Node::Sym(s) {
-                return true;
-            }
-            for c in node.children(arena) {
-                if self.mark[c.index()] != self.stamp {
-                    self.mark[c.index()] = self.stamp;
-                    self.stack.push(c);
-                }
-            }
-        }
-        false
-    }
-}
-
-/// `residual` with `s` replaced by zero: `Arena::substitute` with the map `s -> 0`, without its
-/// traversal and hash map when `s` sits at the end of a single path of unary and binary
-/// operations whose other operands are free of `s` (`s - f(...)`, `a + (b + (s - c))`: the
-/// common shapes of an assignment and of a flow balance). Substitution would then rebuild
-/// exactly the nodes of that path, bottom-up (ascending ids), with the constructor calls made
-/// here, so the result and the arena are the same.
-fn without(m: &mut FlatModel, reach: &mut Reach, residual: ExprId, s: SymId) -> ExprId {
-    /// Longer paths take the general route (each level checks an operand for `s`).
-    const MAX_DEPTH: usize = 16;
-    let zero = m.arena.zero();
-    // (node, whether `s` is below its first operand)
-    let mut path: Vec<(ExprId, bool)> = Vec::new();
-    let mut cur = residual;
-    let found = loop {
-        match m.arena.node(cur) {
-            Node::Sym(x) => break x == s,
-            _ if path.len() >= MAX_DEPTH => break false,
-            Node::Unary(_, a) => {
-                path.push((cur, true));
-                cur = a;
-            }
-            Node::Binary(_, a, b) => {
-                let in_a = reach.contains_sym(&m.arena, a, s);
-                if in_a == reach.contains_sym(&m.arena, b, s) {
-                    break false;
-                }
-                path.push((cur, in_a));
-                cur = if in_a { a } else { b };
-            }
-            _ => break false,
-        }
-    };
-    if !found {
-        return m.arena.substitute(residual, |x| (x == s).then_some(zero));
-    }
-    let mut new = zero;
-    for &(e, first) in path.iter().rev() {
-        new = match m.arena.node(e) {
-            Node::Unary(op, _) => m.arena.unary(op, new),
-            Node::Binary(op, _, b) if first => m.arena.binary(op, new, b),
-            Node::Binary(op, a, _) => m.arena.binary(op, a, new),
-            _ => unreachable!("the path holds unary and binary nodes only"),
-        };
-    }
-    new
-}
-
 /// Solves `residual = 0` for `s` if it is linear in `s` with a coefficient free of `unknown`
 /// symbols; returns the expression.
 fn solve_linear(
     m: &mut FlatModel,
-    reach: &mut Reach,
     residual: ExprId,
     s: SymId,
     unknown: &dyn Fn(SymId) -> bool,
@@ -166,7 +79,8 @@ fn solve_linear(
             return None;
         }
     }
-    let rest = without(m, reach, residual, s);
+    let zero = m.arena.zero();
+    let rest = m.arena.substitute(residual, |x| (x == s).then_some(zero));
     let neg = m.arena.neg(rest);
     Some(m.arena.div(neg, d))
 }
@@ -195,7 +109,6 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
     // Solved expressions and the unknowns, dense by symbol index.
     let mut map = SymMap::new(m.syms.len());
     let mut solved = Vec::new();
-    let mut reach = Reach::default();
     let mut unknown_sym = vec![false; m.syms.len()];
     for &s in dae.access.keys() {
         unknown_sym[s.0 as usize] = true;
@@ -233,7 +146,7 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
             }
             let s = dae.columns[c];
             let is_unknown = |u: SymId| is_unknown_sym(u) && !map.contains(u);
-            if let Some(e) = solve_linear(m, &mut reach, residual[r], s, &is_unknown) {
+            if let Some(e) = solve_linear(m, residual[r], s, &is_unknown) {
                 map.insert(s, e);
                 solved.push((s, e));
                 keep_row[r] = false;
@@ -277,7 +190,7 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
             let s = dae.columns[c];
             let res = substitute(m, residual[r], &map);
             let is_unknown = |u: SymId| is_unknown_sym(u) && !map.contains(u) && u != s;
-            if let Some(expr) = solve_linear(m, &mut reach, res, s, &|u| is_unknown(u)) {
+            if let Some(expr) = solve_linear(m, res, s, &|u| is_unknown(u)) {
                 map.insert(s, expr);
                 solved.push((s, expr));
                 keep_row[r] = false;
@@ -342,49 +255,6 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn without_matches_substitution() {
-        let mut m = FlatModel::default();
-        let mut syms = Vec::new();
-        for n in ["s", "x", "y"] {
-            let id = m.add_sym(
-                n.into(),
-                crate::flat::Role::Variable,
-                t2t_domain::VarAttrs::new(""),
-            );
-            syms.push((id, m.arena.sym(id)));
-        }
-        let [(s, es), (_, x), (_, y)] = [syms[0], syms[1], syms[2]];
-        let xy = m.arena.mul(x, y);
-        let sx = m.arena.mul(es, x);
-        let two = m.arena.constant(2.0);
-        let cases = [
-            m.arena.sub(es, xy),
-            m.arena.sub(xy, es),
-            m.arena.add(es, xy),
-            m.arena.sub(es, two),
-            m.arena.sub(es, sx),
-            m.arena.mul(sx, y),
-            m.arena.div(xy, es),
-            es,
-        ];
-        let e1 = m.arena.sub(es, xy);
-        let e2 = m.arena.add(two, e1);
-        let e3 = m.arena.mul(y, e2);
-        let e4 = m.arena.neg(e3);
-        let cases = [cases.as_slice(), &[e2, e3, e4, m.arena.add(e4, sx)]].concat();
-        let mut reach = Reach::default();
-        for e in cases {
-            let zero = m.arena.zero();
-            let want = m.arena.substitute(e, |v| (v == s).then_some(zero));
-            let n = m.arena.len();
-            assert_eq!(without(&mut m, &mut reach, e, s), want, "{}", m.show(e));
-            assert_eq!(m.arena.len(), n);
-        }
-        assert!(reach.contains_sym(&m.arena, sx, s));
-        assert!(!reach.contains_sym(&m.arena, xy, s));
-    }
 
     #[test]
     fn sym_map_counts_distinct_symbols_and_grows() {
