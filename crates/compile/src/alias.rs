@@ -103,20 +103,43 @@ enum Pattern {
     Const(SymId, ExprId),
 }
 
-fn is_unknown(m: &FlatModel, s: SymId) -> bool {
-    matches!(m.syms[s.0 as usize].role, Role::Variable)
-}
-
 /// Memo of [`Known::get`] per arena node (indexed by [`ExprId::index`]): 0 not yet computed, 1
 /// free of unknowns, 2 not. Shared by all residuals and rounds of one elimination, so every node is
 /// classified once instead of once per residual that contains it.
+///
+/// Also holds each symbol's role class (1 unknown, 2 parameter, 0 other), dense by symbol index:
+/// the pattern and the classification test roles per node, and a byte per symbol stays in cache
+/// where the symbols' [`crate::SymInfo`] records do not. Roles never change during elimination;
+/// symbols created meanwhile are classified on first use.
 #[derive(Default)]
 struct Known {
     state: Vec<u8>,
     stack: Vec<(ExprId, bool)>,
+    role: Vec<u8>,
 }
 
 impl Known {
+    /// Classifies the symbols created since the last call.
+    fn fill_roles(&mut self, m: &FlatModel) {
+        while self.role.len() < m.syms.len() {
+            self.role.push(match m.syms[self.role.len()].role {
+                Role::Variable => 1,
+                Role::Parameter { .. } => 2,
+                _ => 0,
+            });
+        }
+    }
+
+    fn role(&mut self, m: &FlatModel, s: SymId) -> u8 {
+        self.fill_roles(m);
+        self.role[s.0 as usize]
+    }
+
+    /// Whether `s` is an unknown (`Role::Variable`).
+    fn is_unknown(&mut self, m: &FlatModel, s: SymId) -> bool {
+        self.role(m, s) == 1
+    }
+
     /// Whether `e` is free of unknowns: only parameters, constants and operations on them (no
     /// time, no relation).
     fn get(&mut self, m: &FlatModel, e: ExprId) -> bool {
@@ -132,6 +155,8 @@ impl Known {
     /// Post-order over the not yet classified nodes below `e` (iterative: expressions can be
     /// deep).
     fn compute(&mut self, m: &FlatModel, e: ExprId) {
+        self.fill_roles(m);
+        let role = &self.role;
         let state = &mut self.state;
         let stack = &mut self.stack;
         stack.clear();
@@ -142,7 +167,7 @@ impl Known {
             }
             let node = m.arena.node(x);
             let known = match node {
-                Node::Sym(s) => Some(matches!(m.syms[s.0 as usize].role, Role::Parameter { .. })),
+                Node::Sym(s) => Some(role[s.0 as usize] == 2),
                 Node::Time | Node::Rel { .. } => Some(false),
                 Node::Const(_) => Some(true),
                 _ if expanded => Some(node.children(&m.arena).all(|c| state[c.index()] == 1)),
@@ -165,15 +190,17 @@ impl Known {
 
 fn pattern(m: &mut FlatModel, known: &mut Known, r: ExprId) -> Option<Pattern> {
     use t2t_expr::Binary;
-    let sym_of = |m: &FlatModel, e: ExprId| m.arena.as_sym(e).filter(|&s| is_unknown(m, s));
+    let sym_of = |m: &FlatModel, known: &mut Known, e: ExprId| {
+        m.arena.as_sym(e).filter(|&s| known.is_unknown(m, s))
+    };
     match m.arena.node(r) {
-        Node::Sym(s) if is_unknown(m, s) => {
+        Node::Sym(s) if known.is_unknown(m, s) => {
             let z = m.arena.zero();
             Some(Pattern::Const(s, z))
         }
         Node::Binary(op @ (Binary::Sub | Binary::Add), a, b) => {
             let sign = if op == Binary::Sub { 1.0 } else { -1.0 };
-            match (sym_of(m, a), sym_of(m, b)) {
+            match (sym_of(m, known, a), sym_of(m, known, b)) {
                 (Some(x), Some(y)) if x != y => Some(Pattern::Pair(x, sign, y)),
                 (Some(x), None) if known.get(m, b) => {
                     // x - b = 0 -> x = b ; x + b = 0 -> x = -b
