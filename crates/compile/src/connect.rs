@@ -13,20 +13,23 @@
 //! An unconnected physical port has zero flow, and `inStream` of it is its own outflow value. An
 //! unconnected signal input is an error.
 
+use std::sync::Arc;
+
 use petgraph::unionfind::UnionFind;
 use rustc_hash::FxHashMap;
 use t2t_domain::{Domain, EqOrigin, VarKind};
-use t2t_expr::{did_you_mean, ExprId};
+use t2t_expr::{did_you_mean, ExprId, SymId};
 
 use crate::error::CompileError;
-use crate::flat::{FlatEquation, FlatModel};
+use crate::flat::{FlatEquation, FlatModel, SymExprs};
 
 /// The mass flow (kg/s) below which stream mixing regularizes: small against any flow of
 /// interest, large against round-off.
 pub const MIXING_EPS: f64 = 1e-7;
 
-/// Generates all connection equations into `m`; returns every problem found.
-pub fn connect(m: &mut FlatModel) -> Vec<CompileError> {
+/// Generates all connection equations into `m`; returns every problem found. `sym_exprs`
+/// remembers the expression of each symbol (see [`SymExprs`]).
+pub(crate) fn connect(m: &mut FlatModel, sym_exprs: &mut SymExprs) -> Vec<CompileError> {
     let mut errors = Vec::new();
     let n = m.ports.len();
     let mut uf: UnionFind<usize> = UnionFind::new(n);
@@ -66,6 +69,12 @@ pub fn connect(m: &mut FlatModel) -> Vec<CompileError> {
     }
     let mut groups: FxHashMap<usize, Vec<usize>> = FxHashMap::default();
     let mut order = Vec::new();
+    let mut out = Out {
+        m,
+        sym_exprs,
+        text: String::new(),
+        no_component: Arc::from(""),
+    };
     for (i, &connected) in in_any.iter().enumerate() {
         if connected {
             let r = uf.find(i);
@@ -75,12 +84,12 @@ pub fn connect(m: &mut FlatModel) -> Vec<CompileError> {
             }
             g.push(i);
         } else {
-            unconnected(m, i, &mut errors);
+            unconnected(&mut out, i, &mut errors);
         }
     }
     for r in order {
         let g = groups.remove(&r).unwrap_or_default();
-        connection_set(m, &g, &mut errors);
+        connection_set(&mut out, &g, &mut errors);
     }
     errors
 }
@@ -106,42 +115,71 @@ fn check_pair(m: &FlatModel, a: usize, b: usize, errors: &mut Vec<CompileError>)
     }
 }
 
-fn push(m: &mut FlatModel, residual: ExprId, text: String) {
-    m.equations.push(FlatEquation {
-        residual,
-        origin: EqOrigin {
-            component: "".into(),
-            text: text.into(),
-            tag: None,
-        },
-    });
+/// Where connection equations go, with a reused buffer for their texts.
+struct Out<'a> {
+    m: &'a mut FlatModel,
+    sym_exprs: &'a mut SymExprs,
+    /// The text of the equation being made (cleared before each).
+    text: String,
+    /// The (empty) component of every connection equation, shared.
+    no_component: Arc<str>,
 }
 
-fn unconnected(m: &mut FlatModel, i: usize, errors: &mut Vec<CompileError>) {
-    let port = m.ports[i].clone();
-    if port.domain == Domain::SignalIn {
-        errors.push(CompileError::UnconnectedInput { input: port.path });
+impl Out<'_> {
+    /// The expression of symbol `s`.
+    fn sym(&mut self, s: SymId) -> ExprId {
+        self.sym_exprs.expr(&mut self.m.arena, s)
+    }
+
+    /// Appends `port.var` of port `i` to the text.
+    fn name(&mut self, i: usize, var: &str) {
+        self.text.push_str(&self.m.ports[i].path);
+        self.text.push('.');
+        self.text.push_str(var);
+    }
+
+    /// Adds `residual = 0` with the text built in `self.text`.
+    fn push(&mut self, residual: ExprId) {
+        self.m.equations.push(FlatEquation {
+            residual,
+            origin: EqOrigin {
+                component: self.no_component.clone(),
+                text: Arc::from(self.text.as_str()),
+                tag: None,
+            },
+        });
+    }
+}
+
+fn unconnected(o: &mut Out<'_>, i: usize, errors: &mut Vec<CompileError>) {
+    let domain = o.m.ports[i].domain;
+    if domain == Domain::SignalIn {
+        errors.push(CompileError::UnconnectedInput {
+            input: o.m.ports[i].path.clone(),
+        });
         return;
     }
-    for (k, v) in port.domain.variables().iter().enumerate() {
+    for (k, v) in domain.variables().iter().enumerate() {
         match v.kind {
             VarKind::Flow => {
-                let e = m.arena.sym(port.vars[k]);
-                push(m, e, format!("{}.{} = 0 (unconnected)", port.path, v.name));
+                let e = o.sym(o.m.ports[i].vars[k]);
+                o.text.clear();
+                o.name(i, v.name);
+                o.text.push_str(" = 0 (unconnected)");
+                o.push(e);
             }
             VarKind::Stream => {
-                if let Some(is) = port.in_stream[k] {
-                    let a = m.arena.sym(is);
-                    let b = m.arena.sym(port.vars[k]);
-                    let r = m.arena.sub(a, b);
-                    push(
-                        m,
-                        r,
-                        format!(
-                            "inStream({0}.{1}) = {0}.{1} (unconnected)",
-                            port.path, v.name
-                        ),
-                    );
+                if let Some(is) = o.m.ports[i].in_stream[k] {
+                    let a = o.sym(is);
+                    let b = o.sym(o.m.ports[i].vars[k]);
+                    let r = o.m.arena.sub(a, b);
+                    o.text.clear();
+                    o.text.push_str("inStream(");
+                    o.name(i, v.name);
+                    o.text.push_str(") = ");
+                    o.name(i, v.name);
+                    o.text.push_str(" (unconnected)");
+                    o.push(r);
                 }
             }
             VarKind::Across | VarKind::Signal => {}
@@ -149,39 +187,42 @@ fn unconnected(m: &mut FlatModel, i: usize, errors: &mut Vec<CompileError>) {
     }
 }
 
-fn connection_set(m: &mut FlatModel, g: &[usize], errors: &mut Vec<CompileError>) {
-    let domain = m.ports[g[0]].domain;
+fn connection_set(o: &mut Out<'_>, g: &[usize], errors: &mut Vec<CompileError>) {
+    let domain = o.m.ports[g[0]].domain;
     if domain.is_signal() {
         let outputs: Vec<usize> = g
             .iter()
             .copied()
-            .filter(|&i| m.ports[i].domain == Domain::SignalOut)
+            .filter(|&i| o.m.ports[i].domain == Domain::SignalOut)
             .collect();
         let inputs: Vec<usize> = g
             .iter()
             .copied()
-            .filter(|&i| m.ports[i].domain == Domain::SignalIn)
+            .filter(|&i| o.m.ports[i].domain == Domain::SignalIn)
             .collect();
         match outputs.len() {
             0 => errors.push(CompileError::NoDriver {
-                inputs: inputs.iter().map(|&i| m.ports[i].path.clone()).collect(),
+                inputs: inputs.iter().map(|&i| o.m.ports[i].path.clone()).collect(),
             }),
             1 => {
                 let out = outputs[0];
                 for &i in &inputs {
-                    let a = m.arena.sym(m.ports[i].vars[0]);
-                    let b = m.arena.sym(m.ports[out].vars[0]);
-                    let r = m.arena.sub(a, b);
-                    let text = format!("{}.u = {}.u", m.ports[i].path, m.ports[out].path);
-                    push(m, r, text);
+                    let a = o.sym(o.m.ports[i].vars[0]);
+                    let b = o.sym(o.m.ports[out].vars[0]);
+                    let r = o.m.arena.sub(a, b);
+                    o.text.clear();
+                    o.name(i, "u");
+                    o.text.push_str(" = ");
+                    o.name(out, "u");
+                    o.push(r);
                 }
             }
             _ => errors.push(CompileError::MultipleDrivers {
                 input: inputs
                     .first()
-                    .map(|&i| m.ports[i].path.clone())
+                    .map(|&i| o.m.ports[i].path.clone())
                     .unwrap_or_default(),
-                outputs: outputs.iter().map(|&i| m.ports[i].path.clone()).collect(),
+                outputs: outputs.iter().map(|&i| o.m.ports[i].path.clone()).collect(),
             }),
         }
         return;
@@ -192,57 +233,63 @@ fn connection_set(m: &mut FlatModel, g: &[usize], errors: &mut Vec<CompileError>
         match v.kind {
             VarKind::Across => {
                 for &i in &g[1..] {
-                    let a = m.arena.sym(m.ports[g[0]].vars[k]);
-                    let b = m.arena.sym(m.ports[i].vars[k]);
-                    let r = m.arena.sub(a, b);
-                    let text = format!(
-                        "{}.{} = {}.{}",
-                        m.ports[g[0]].path, v.name, m.ports[i].path, v.name
-                    );
-                    push(m, r, text);
+                    let a = o.sym(o.m.ports[g[0]].vars[k]);
+                    let b = o.sym(o.m.ports[i].vars[k]);
+                    let r = o.m.arena.sub(a, b);
+                    o.text.clear();
+                    o.name(g[0], v.name);
+                    o.text.push_str(" = ");
+                    o.name(i, v.name);
+                    o.push(r);
                 }
             }
             VarKind::Flow => {
-                let terms: Vec<ExprId> =
-                    g.iter().map(|&i| m.arena.sym(m.ports[i].vars[k])).collect();
-                let r = m.arena.sum(terms);
-                let names: Vec<String> = g
-                    .iter()
-                    .map(|&i| format!("{}.{}", m.ports[i].path, v.name))
-                    .collect();
-                push(m, r, format!("{} = 0", names.join(" + ")));
+                let mut terms: Vec<ExprId> = Vec::with_capacity(g.len());
+                for &i in g {
+                    terms.push(o.sym(o.m.ports[i].vars[k]));
+                }
+                let r = o.m.arena.sum(terms);
+                o.text.clear();
+                for (n, &i) in g.iter().enumerate() {
+                    if n > 0 {
+                        o.text.push_str(" + ");
+                    }
+                    o.name(i, v.name);
+                }
+                o.text.push_str(" = 0");
+                o.push(r);
             }
             VarKind::Stream => {
                 for &i in g {
-                    let Some(is) = m.ports[i].in_stream[k] else {
+                    let Some(is) = o.m.ports[i].in_stream[k] else {
                         continue;
                     };
                     let others: Vec<usize> = g.iter().copied().filter(|&j| j != i).collect();
                     let mix = if others.len() == 1 {
-                        m.arena.sym(m.ports[others[0]].vars[k])
+                        o.sym(o.m.ports[others[0]].vars[k])
                     } else {
                         let fk = flow_k.unwrap_or(0);
                         let mut num = Vec::new();
                         let mut den = Vec::new();
                         for &j in &others {
-                            let f = m.arena.sym(m.ports[j].vars[fk]);
-                            let nf = m.arena.neg(f);
-                            let w = m.arena.smooth_positive(nf, MIXING_EPS);
-                            let s = m.arena.sym(m.ports[j].vars[k]);
-                            num.push(m.arena.mul(w, s));
+                            let f = o.sym(o.m.ports[j].vars[fk]);
+                            let nf = o.m.arena.neg(f);
+                            let w = o.m.arena.smooth_positive(nf, MIXING_EPS);
+                            let s = o.sym(o.m.ports[j].vars[k]);
+                            num.push(o.m.arena.mul(w, s));
                             den.push(w);
                         }
-                        let n = m.arena.sum(num);
-                        let d = m.arena.sum(den);
-                        m.arena.div(n, d)
+                        let n = o.m.arena.sum(num);
+                        let d = o.m.arena.sum(den);
+                        o.m.arena.div(n, d)
                     };
-                    let a = m.arena.sym(is);
-                    let r = m.arena.sub(a, mix);
-                    let text = format!(
-                        "inStream({}.{}) = mix of the other ports",
-                        m.ports[i].path, v.name
-                    );
-                    push(m, r, text);
+                    let a = o.sym(is);
+                    let r = o.m.arena.sub(a, mix);
+                    o.text.clear();
+                    o.text.push_str("inStream(");
+                    o.name(i, v.name);
+                    o.text.push_str(") = mix of the other ports");
+                    o.push(r);
                 }
             }
             VarKind::Signal => {}

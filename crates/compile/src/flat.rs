@@ -152,6 +152,115 @@ impl FlatModel {
 #[derive(Debug, Default)]
 pub struct Flattener {
     model: FlatModel,
+    /// `arena.sym(s)` by symbol once asked for: saves a probe of the arena's (large, cache-cold)
+    /// hash-consing table for every later use of a port or local variable.
+    sym_exprs: SymExprs,
+    /// The attributes of each domain's port variables (by `Domain as usize`), built once: every
+    /// port of the model would otherwise intern the same unit and doc strings again.
+    port_attrs: Vec<Option<Vec<VarAttrs>>>,
+}
+
+/// The expression `arena.sym(s)` of each symbol, once made. Only ever holds what the arena
+/// returned, so using it yields the same expressions (and the same node order) as asking the
+/// arena every time.
+#[derive(Debug, Default)]
+pub(crate) struct SymExprs(Vec<Option<ExprId>>);
+
+impl SymExprs {
+    fn get(&self, s: SymId) -> Option<ExprId> {
+        self.0.get(s.0 as usize).copied().flatten()
+    }
+
+    fn set(&mut self, s: SymId, e: ExprId) {
+        let i = s.0 as usize;
+        if i >= self.0.len() {
+            self.0.resize(i + 1, None);
+        }
+        self.0[i] = Some(e);
+    }
+
+    /// `arena.sym(s)`, remembered.
+    pub(crate) fn expr(&mut self, arena: &mut Arena, s: SymId) -> ExprId {
+        if let Some(e) = self.get(s) {
+            return e;
+        }
+        let e = arena.sym(s);
+        self.set(s, e);
+        e
+    }
+}
+
+/// The [`Sink`] of one instance being built: the flat model plus where the instance's ports
+/// are, so the builder finds a port variable by index instead of by its path string.
+struct InstanceSink<'m> {
+    model: &'m mut FlatModel,
+    sym_exprs: &'m mut SymExprs,
+    /// Index in `model.ports` of the instance's first port; its ports follow in declaration
+    /// order.
+    first_port: usize,
+    /// Number of ports of the instance.
+    n_ports: usize,
+}
+
+impl InstanceSink<'_> {
+    fn port(&self, port: usize) -> Option<&PortInfo> {
+        if port < self.n_ports {
+            self.model.ports.get(self.first_port + port)
+        } else {
+            None
+        }
+    }
+}
+
+impl Sink for InstanceSink<'_> {
+    fn arena(&mut self) -> &mut Arena {
+        &mut self.model.arena
+    }
+    fn new_variable(&mut self, path: String, attrs: VarAttrs) -> SymId {
+        self.model.new_variable(path, attrs)
+    }
+    fn port_variable(&mut self, port_path: &str, var: &str) -> Result<SymId, String> {
+        self.model.port_variable(port_path, var)
+    }
+    fn in_stream(&mut self, port_path: &str, var: &str) -> Result<ExprId, String> {
+        self.model.in_stream(port_path, var)
+    }
+    fn derivative(&mut self, s: SymId) -> Result<ExprId, String> {
+        self.model.derivative(s)
+    }
+    fn equation(&mut self, residual: ExprId, origin: EqOrigin) {
+        self.model.equation(residual, origin);
+    }
+    fn initial_equation(&mut self, residual: ExprId, origin: EqOrigin) {
+        self.model.initial_equation(residual, origin);
+    }
+    fn instance_port_variable(&mut self, port: usize, var: usize) -> Option<SymId> {
+        self.port(port)?.vars.get(var).copied()
+    }
+    fn instance_in_stream(&mut self, port: usize, var: usize) -> Option<ExprId> {
+        let p = self.port(port)?;
+        if p.domain.variables().get(var)?.kind != VarKind::Stream {
+            return None;
+        }
+        let s = match p.in_stream[var] {
+            Some(s) => s,
+            None => {
+                let (path, base) = (&p.path, p.vars[var]);
+                let name = format!("inStream({path}.{})", p.domain.variables()[var].name);
+                let attrs = self.model.syms[base.0 as usize].attrs.clone();
+                let s = self.model.add_sym(name, Role::Variable, attrs);
+                self.model.ports[self.first_port + port].in_stream[var] = Some(s);
+                s
+            }
+        };
+        Some(self.sym_exprs.expr(&mut self.model.arena, s))
+    }
+    fn sym_expr(&self, s: SymId) -> Option<ExprId> {
+        self.sym_exprs.get(s)
+    }
+    fn remember_sym_expr(&mut self, s: SymId, e: ExprId) {
+        self.sym_exprs.set(s, e);
+    }
 }
 
 impl Flattener {
@@ -167,12 +276,15 @@ impl Flattener {
 
     /// Adds a parameter symbol named `path` with `value`.
     pub fn add_parameter(&mut self, path: &str, value: f64, unit: &str) -> ExprId {
-        let s = self.model.add_sym(
-            path.to_string(),
-            Role::Parameter { value },
-            VarAttrs::new(unit),
-        );
-        self.model.arena.sym(s)
+        self.add_parameter_named(path.to_string(), value, unit)
+    }
+
+    /// [`Flattener::add_parameter`] taking the name by value (no copy of the path).
+    pub fn add_parameter_named(&mut self, path: String, value: f64, unit: &str) -> ExprId {
+        let s = self
+            .model
+            .add_sym(path, Role::Parameter { value }, VarAttrs::new(unit));
+        self.sym_exprs.expr(&mut self.model.arena, s)
     }
 
     /// Adds a *free* parameter for trimming: an unknown constant in time (`der(p) = 0`) whose
@@ -185,7 +297,7 @@ impl Flattener {
             .doc("free (trimmed) parameter");
         let s = self.model.add_sym(path.to_string(), Role::Variable, attrs);
         let d = self.model.der_sym(s);
-        let de = self.model.arena.sym(d);
+        let de = self.sym_exprs.expr(&mut self.model.arena, d);
         self.model.equations.push(FlatEquation {
             residual: de,
             origin: EqOrigin {
@@ -194,7 +306,7 @@ impl Flattener {
                 tag: None,
             },
         });
-        self.model.arena.sym(s)
+        self.sym_exprs.expr(&mut self.model.arena, s)
     }
 
     /// Instantiates `component` at `path` with `params` (in the order of its declaration).
@@ -209,6 +321,7 @@ impl Flattener {
         overrides: &VarOverrides,
     ) -> Result<(), BuildError> {
         let decl = component.decl();
+        let first_port = self.model.ports.len();
         for p in &decl.ports {
             let medium = match &p.medium {
                 MediumSpec::None => None,
@@ -221,26 +334,20 @@ impl Flattener {
                     }
                 }
             };
-            let port_path = format!("{path}.{}", p.name);
-            let vars = p
-                .domain
-                .variables()
-                .iter()
-                .map(|v| {
-                    // Potentials and stream values start at their nominal magnitude (a pressure of
-                    // 1 bar, 300 K...) so that first Newton iterations never see p = 0 or T = 0;
-                    // flows start at zero.
-                    let mut attrs = VarAttrs::new(v.unit).nominal(v.nominal).doc(v.doc);
-                    let physical_zero_invalid =
-                        matches!(p.domain, Domain::Gas | Domain::Liquid | Domain::Heat);
-                    if physical_zero_invalid && matches!(v.kind, VarKind::Across | VarKind::Stream)
-                    {
-                        attrs.start = Some(v.nominal);
-                    }
-                    self.model
-                        .add_sym(format!("{port_path}.{}", v.name), Role::Variable, attrs)
-                })
-                .collect::<Vec<_>>();
+            let mut port_path = String::with_capacity(path.len() + 1 + p.name.len());
+            port_path.push_str(path);
+            port_path.push('.');
+            port_path.push_str(&p.name);
+            let templates = port_attrs_of(&mut self.port_attrs, p.domain);
+            let variables = p.domain.variables();
+            let mut vars = Vec::with_capacity(variables.len());
+            for (v, attrs) in variables.iter().zip(templates) {
+                let mut name = String::with_capacity(port_path.len() + 1 + v.name.len());
+                name.push_str(&port_path);
+                name.push('.');
+                name.push_str(v.name);
+                vars.push(self.model.add_sym(name, Role::Variable, attrs.clone()));
+            }
             let n = vars.len();
             let idx = self.model.ports.len() as u32;
             self.model.port_index.insert(port_path.clone(), idx);
@@ -256,7 +363,13 @@ impl Flattener {
             path: path.to_string(),
             type_name: decl.name.clone(),
         });
-        let mut b = Builder::new(&mut self.model, path, decl, params, overrides);
+        let mut sink = InstanceSink {
+            model: &mut self.model,
+            sym_exprs: &mut self.sym_exprs,
+            first_port,
+            n_ports: decl.ports.len(),
+        };
+        let mut b = Builder::new(&mut sink, path, decl, params, overrides);
         component.build(&mut b)
     }
 
@@ -271,13 +384,38 @@ impl Flattener {
     /// Every connection problem found (unknown ports, domain or medium mismatches, signal inputs
     /// driven twice or not at all).
     pub fn finish(mut self) -> Result<FlatModel, Vec<CompileError>> {
-        let errors = crate::connect::connect(&mut self.model);
+        let errors = crate::connect::connect(&mut self.model, &mut self.sym_exprs);
         if errors.is_empty() {
             Ok(self.model)
         } else {
             Err(errors)
         }
     }
+}
+
+/// The attributes of the port variables of `domain`, in [`Domain::variables`] order.
+fn port_attrs_of(cache: &mut Vec<Option<Vec<VarAttrs>>>, domain: Domain) -> &[VarAttrs] {
+    let i = domain as usize;
+    if cache.len() <= i {
+        cache.resize(i + 1, None);
+    }
+    cache[i].get_or_insert_with(|| {
+        // Potentials and stream values start at their nominal magnitude (a pressure of 1 bar,
+        // 300 K...) so that first Newton iterations never see p = 0 or T = 0; flows start at
+        // zero.
+        let physical_zero_invalid = matches!(domain, Domain::Gas | Domain::Liquid | Domain::Heat);
+        domain
+            .variables()
+            .iter()
+            .map(|v| {
+                let mut attrs = VarAttrs::new(v.unit).nominal(v.nominal).doc(v.doc);
+                if physical_zero_invalid && matches!(v.kind, VarKind::Across | VarKind::Stream) {
+                    attrs.start = Some(v.nominal);
+                }
+                attrs
+            })
+            .collect()
+    })
 }
 
 impl Sink for FlatModel {
@@ -351,5 +489,27 @@ impl Sink for FlatModel {
     fn initial_equation(&mut self, residual: ExprId, origin: EqOrigin) {
         self.initial_equations
             .push(FlatEquation { residual, origin });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sym_exprs_only_repeat_what_the_arena_said() {
+        let mut arena = Arena::new();
+        let mut c = SymExprs::default();
+        assert_eq!(c.get(SymId(5)), None);
+        let e5 = c.expr(&mut arena, SymId(5));
+        assert_eq!(e5, arena.sym(SymId(5)));
+        let n = arena.len();
+        // A remembered symbol creates nothing and gives the same node.
+        assert_eq!(c.expr(&mut arena, SymId(5)), e5);
+        assert_eq!(arena.len(), n);
+        assert_eq!(c.get(SymId(0)), None);
+        let e0 = c.expr(&mut arena, SymId(0));
+        assert_eq!(e0, arena.sym(SymId(0)));
+        assert_ne!(e0, e5);
     }
 }

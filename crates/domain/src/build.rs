@@ -8,9 +8,12 @@
 //! is the mixed inflowing value of a stream variable; functions registered with
 //! [`Builder::function`] (media properties, tables) may be called by name.
 
+use std::cell::RefCell;
 use std::collections::HashMap;
+use std::rc::Rc;
 use std::sync::Arc;
 
+use rustc_hash::FxHashMap;
 use t2t_expr::parse::{self, Ast, AstKind, ParseError, Resolver};
 use t2t_expr::{did_you_mean, Arena, ExprId, ExternalFunction, SymId};
 
@@ -40,9 +43,14 @@ pub struct VarAttrs {
 /// A shared copy of `s`: equal texts (units, docs, equation texts) are stored once per thread,
 /// so a model with 1e5 instances of a type does not hold 1e5 copies of each string.
 pub fn intern(s: &str) -> Arc<str> {
-    use std::cell::RefCell;
     thread_local! {
-        static STRINGS: RefCell<HashMap<Box<str>, Arc<str>>> = RefCell::new(HashMap::new());
+        static STRINGS: RefCell<FxHashMap<Box<str>, Arc<str>>> =
+            RefCell::new(FxHashMap::default());
+        static EMPTY: Arc<str> = Arc::from("");
+    }
+    // Every `VarAttrs::new` asks for the empty doc: skip the table for it.
+    if s.is_empty() {
+        return EMPTY.with(Arc::clone);
     }
     STRINGS.with(|t| {
         if let Some(a) = t.borrow().get(s) {
@@ -168,6 +176,31 @@ pub trait Sink {
     fn equation(&mut self, residual: ExprId, origin: EqOrigin);
     /// Adds an initial equation `residual = 0` (holds at the start time only).
     fn initial_equation(&mut self, residual: ExprId, origin: EqOrigin);
+
+    /// The symbol of variable `var` (index in [`crate::Domain::variables`]) of port `port`
+    /// (index in the declaration's ports) of the instance being built, for sinks that know where
+    /// that instance's ports are: the builder then needs no `instance.port` path string and no
+    /// lookup by name. `None` (the default) makes the builder use [`Sink::port_variable`].
+    fn instance_port_variable(&mut self, _port: usize, _var: usize) -> Option<SymId> {
+        None
+    }
+
+    /// `inStream` of stream variable `var` of port `port` of the instance being built (indices
+    /// as in [`Sink::instance_port_variable`]), or `None` (the default) to use
+    /// [`Sink::in_stream`] by path, which also reports a variable that is not a stream.
+    fn instance_in_stream(&mut self, _port: usize, _var: usize) -> Option<ExprId> {
+        None
+    }
+
+    /// The expression `arena.sym(s)` if the sink remembered it (see
+    /// [`Sink::remember_sym_expr`]): saves a lookup in the arena's hash-consing table, whose
+    /// misses dominate at 1e6 nodes. `None` (the default) means: ask the arena.
+    fn sym_expr(&self, _s: SymId) -> Option<ExprId> {
+        None
+    }
+
+    /// Records `e = arena.sym(s)` for [`Sink::sym_expr`]. The default forgets it.
+    fn remember_sym_expr(&mut self, _s: SymId, _e: ExprId) {}
 }
 
 /// Errors a component reports while building.
@@ -227,9 +260,72 @@ pub struct Builder<'a> {
     decl: &'a ComponentDecl,
     params: &'a [ParamValue],
     overrides: &'a VarOverrides,
-    locals: HashMap<String, ExprId>,
-    functions: HashMap<String, Arc<dyn ExternalFunction>>,
+    locals: Locals,
+    functions: Vec<(String, Arc<dyn ExternalFunction>)>,
     path_arc: Arc<str>,
+}
+
+/// The local names of one instance (variables and `let_expr` names) with their expressions, in
+/// insertion order. An instance has a handful to a few dozen, so a linear scan over one string
+/// buffer beats a hash map of owned keys; the buffers are reused from instance to instance
+/// through a per-thread pool (see [`Builder::new`] and the `Drop` of [`Builder`]).
+#[derive(Debug, Default)]
+struct Locals {
+    /// All names, concatenated.
+    names: String,
+    /// (start, end) of each name in `names`, and its expression.
+    entries: Vec<(u32, u32, ExprId)>,
+}
+
+impl Locals {
+    fn name(&self, e: &(u32, u32, ExprId)) -> &str {
+        &self.names[e.0 as usize..e.1 as usize]
+    }
+
+    fn position(&self, name: &str) -> Option<usize> {
+        self.entries
+            .iter()
+            .position(|e| (e.1 - e.0) as usize == name.len() && self.name(e) == name)
+    }
+
+    fn get(&self, name: &str) -> Option<ExprId> {
+        self.position(name).map(|i| self.entries[i].2)
+    }
+
+    /// Sets `name` to `e`, replacing an earlier binding of the same name.
+    fn insert(&mut self, name: &str, e: ExprId) {
+        match self.position(name) {
+            Some(i) => self.entries[i].2 = e,
+            None => {
+                let start = self.names.len() as u32;
+                self.names.push_str(name);
+                self.entries.push((start, self.names.len() as u32, e));
+            }
+        }
+    }
+
+    fn names(&self) -> impl Iterator<Item = &str> {
+        self.entries.iter().map(|e| self.name(e))
+    }
+
+    fn clear(&mut self) {
+        self.names.clear();
+        self.entries.clear();
+    }
+}
+
+thread_local! {
+    /// Cleared [`Locals`] buffers of finished builders, reused by the next ones.
+    static LOCALS_POOL: RefCell<Vec<Locals>> = const { RefCell::new(Vec::new()) };
+}
+
+impl Drop for Builder<'_> {
+    fn drop(&mut self) {
+        let mut locals = std::mem::take(&mut self.locals);
+        locals.clear();
+        // `try_with`: a builder dropped while the thread shuts down simply frees its buffers.
+        let _ = LOCALS_POOL.try_with(|p| p.borrow_mut().push(locals));
+    }
 }
 
 fn kind_name(v: &ParamValue) -> &'static str {
@@ -258,8 +354,12 @@ impl<'a> Builder<'a> {
             decl,
             params,
             overrides,
-            locals: HashMap::new(),
-            functions: HashMap::new(),
+            locals: LOCALS_POOL
+                .try_with(|p| p.borrow_mut().pop())
+                .ok()
+                .flatten()
+                .unwrap_or_default(),
+            functions: Vec::new(),
             path_arc: Arc::from(path),
         }
     }
@@ -291,15 +391,23 @@ impl<'a> Builder<'a> {
     /// # Errors
     /// If undeclared or not a number.
     pub fn param(&mut self, name: &str) -> Result<ExprId, BuildError> {
-        match self.param_value(name)?.clone() {
-            ParamValue::Real { expr, .. } => Ok(expr),
-            ParamValue::Integer(i) => Ok(self.arena().constant(i as f64)),
-            other => Err(BuildError::ParamKind {
-                name: name.into(),
-                found: kind_name(&other),
-                expected: "real",
-            }),
-        }
+        let integer = match self.param_value(name)? {
+            ParamValue::Real { expr, .. } => return Ok(*expr),
+            ParamValue::Integer(i) => *i,
+            other => {
+                return Err(BuildError::ParamKind {
+                    name: name.into(),
+                    found: kind_name(other),
+                    expected: "real",
+                })
+            }
+        };
+        Ok(self.arena().constant(integer as f64))
+    }
+
+    /// The parameter values of the instance, in the order of the declaration's parameters.
+    pub fn param_values(&self) -> &[ParamValue] {
+        self.params
     }
 
     /// The numeric value of a real (or integer) parameter.
@@ -383,12 +491,51 @@ impl<'a> Builder<'a> {
     /// # Errors
     /// If the component has no such port or the domain no such variable.
     pub fn port(&mut self, port: &str, var: &str) -> Result<ExprId, BuildError> {
-        let full = format!("{}.{}", self.path, port);
-        let s = self
-            .sink
-            .port_variable(&full, var)
-            .map_err(BuildError::Other)?;
-        Ok(self.arena().sym(s))
+        let s = match self.port_indices(port, var) {
+            Some((pi, k)) => self.sink.instance_port_variable(pi, k),
+            None => None,
+        };
+        let s = match s {
+            Some(s) => s,
+            None => {
+                let full = format!("{}.{}", self.path, port);
+                self.sink
+                    .port_variable(&full, var)
+                    .map_err(BuildError::Other)?
+            }
+        };
+        Ok(self.sym_expr_here(s))
+    }
+
+    /// The indices of port `port` in the declaration and of `var` among its domain's variables.
+    fn port_indices(&self, port: &str, var: &str) -> Option<(usize, usize)> {
+        let pi = self.decl.ports.iter().position(|p| p.name == port)?;
+        let k = self.decl.ports[pi]
+            .domain
+            .variables()
+            .iter()
+            .position(|v| v.name == var)?;
+        Some((pi, k))
+    }
+
+    /// `arena.sym(s)` through the sink's memory of symbol expressions (the arena in place).
+    fn sym_expr_here(&mut self, s: SymId) -> ExprId {
+        if let Some(e) = self.sink.sym_expr(s) {
+            return e;
+        }
+        let e = self.sink.arena().sym(s);
+        self.sink.remember_sym_expr(s, e);
+        e
+    }
+
+    /// [`Builder::sym_expr_here`] while the sink's arena is moved out into `arena`.
+    fn sym_expr_in(&mut self, arena: &mut Arena, s: SymId) -> ExprId {
+        if let Some(e) = self.sink.sym_expr(s) {
+            return e;
+        }
+        let e = arena.sym(s);
+        self.sink.remember_sym_expr(s, e);
+        e
     }
 
     /// `inStream(port.var)`.
@@ -396,6 +543,11 @@ impl<'a> Builder<'a> {
     /// # Errors
     /// If the port has no such stream variable.
     pub fn in_stream(&mut self, port: &str, var: &str) -> Result<ExprId, BuildError> {
+        if let Some((pi, k)) = self.port_indices(port, var) {
+            if let Some(e) = self.sink.instance_in_stream(pi, k) {
+                return Ok(e);
+            }
+        }
         let full = format!("{}.{}", self.path, port);
         self.sink.in_stream(&full, var).map_err(BuildError::Other)
     }
@@ -412,26 +564,32 @@ impl<'a> Builder<'a> {
         if let Some(&s) = self.overrides.state_select.get(name) {
             attrs.state_select = s;
         }
-        let path = format!("{}.{}", self.path, name);
+        let mut path = String::with_capacity(self.path.len() + 1 + name.len());
+        path.push_str(self.path);
+        path.push('.');
+        path.push_str(name);
         let s = self.sink.new_variable(path, attrs);
-        let e = self.arena().sym(s);
-        self.locals.insert(name.to_string(), e);
+        let e = self.sym_expr_here(s);
+        self.locals.insert(name, e);
         e
     }
 
     /// Names an expression so that equation text can refer to it (no variable is created).
     pub fn let_expr(&mut self, name: &str, e: ExprId) {
-        self.locals.insert(name.to_string(), e);
+        self.locals.insert(name, e);
     }
 
     /// The expression of a local name made with [`Builder::var`] or [`Builder::let_expr`].
     pub fn local(&self, name: &str) -> Option<ExprId> {
-        self.locals.get(name).copied()
+        self.locals.get(name)
     }
 
     /// Makes an external function callable by `name` in equation text.
     pub fn function(&mut self, name: &str, f: Arc<dyn ExternalFunction>) {
-        self.functions.insert(name.to_string(), f);
+        match self.functions.iter_mut().find(|(n, _)| n == name) {
+            Some(slot) => slot.1 = f,
+            None => self.functions.push((name.to_string(), f)),
+        }
     }
 
     /// `der(e)` for a variable expression `e`.
@@ -486,7 +644,7 @@ impl<'a> Builder<'a> {
             error,
             tag: None,
         };
-        let ast = parse::parse_expr(text).map_err(wrap)?;
+        let ast = parse_expr_cached(text).map_err(wrap)?;
         let mut arena = std::mem::take(self.sink.arena());
         let r = parse::lower(&mut arena, &ast, self);
         *self.sink.arena() = arena;
@@ -509,7 +667,7 @@ impl<'a> Builder<'a> {
             error,
             tag,
         };
-        let eq = parse_cached(text).map_err(wrap)?;
+        let (eq, shared_text) = parse_cached(text).map_err(wrap)?;
         let mut arena = std::mem::take(self.sink.arena());
         let lhs = parse::lower(&mut arena, &eq.lhs, self);
         let rhs = lhs.and_then(|l| parse::lower(&mut arena, &eq.rhs, self).map(|r| (l, r)));
@@ -518,7 +676,7 @@ impl<'a> Builder<'a> {
         let res = self.arena().sub(l, r);
         let origin = EqOrigin {
             component: self.path_arc.clone(),
-            text: intern(text),
+            text: shared_text,
             tag,
         };
         if initial {
@@ -530,7 +688,7 @@ impl<'a> Builder<'a> {
     }
 
     fn known_names(&self) -> Vec<String> {
-        let mut v: Vec<String> = self.locals.keys().cloned().collect();
+        let mut v: Vec<String> = self.locals.names().map(str::to_string).collect();
         v.extend(
             self.decl
                 .params
@@ -557,22 +715,44 @@ impl<'a> Builder<'a> {
 
 /// Parses an equation, reusing the syntax tree of a text seen before on this thread: a model
 /// with 1e5 instances of one component type parses each of its equations once, not 1e5 times.
-fn parse_cached(text: &str) -> Result<std::rc::Rc<parse::EquationAst>, ParseError> {
-    use std::cell::RefCell;
-    use std::rc::Rc;
+/// Also returns the text shared (as [`intern`] would), for the equations' origins, so that one
+/// lookup serves both.
+fn parse_cached(text: &str) -> Result<(Rc<parse::EquationAst>, Arc<str>), ParseError> {
+    type Cache = FxHashMap<Box<str>, (Rc<parse::EquationAst>, Arc<str>)>;
     thread_local! {
-        static CACHE: RefCell<HashMap<String, Rc<parse::EquationAst>>> = RefCell::new(HashMap::new());
+        static CACHE: RefCell<Cache> = RefCell::new(FxHashMap::default());
+    }
+    CACHE.with(|c| {
+        if let Some((ast, shared)) = c.borrow().get(text) {
+            return Ok((ast.clone(), shared.clone()));
+        }
+        let ast = Rc::new(parse::parse_equation(text)?);
+        let shared = intern(text);
+        let mut cache = c.borrow_mut();
+        if cache.len() > 100_000 {
+            cache.clear();
+        }
+        cache.insert(text.into(), (ast.clone(), shared.clone()));
+        Ok((ast, shared))
+    })
+}
+
+/// [`parse_cached`] for expressions ([`Builder::expr`]): components name intermediate
+/// expressions per instance (the gas orifice has 13), each parsed once per thread.
+fn parse_expr_cached(text: &str) -> Result<Rc<Ast>, ParseError> {
+    thread_local! {
+        static CACHE: RefCell<FxHashMap<Box<str>, Rc<Ast>>> = RefCell::new(FxHashMap::default());
     }
     CACHE.with(|c| {
         if let Some(ast) = c.borrow().get(text) {
             return Ok(ast.clone());
         }
-        let ast = Rc::new(parse::parse_equation(text)?);
+        let ast = Rc::new(parse::parse_expr(text)?);
         let mut cache = c.borrow_mut();
         if cache.len() > 100_000 {
             cache.clear();
         }
-        cache.insert(text.to_string(), ast.clone());
+        cache.insert(text.into(), ast.clone());
         Ok(ast)
     })
 }
@@ -581,7 +761,7 @@ fn parse_cached(text: &str) -> Result<std::rc::Rc<parse::EquationAst>, ParseErro
 /// [`Builder::eq_text_tagged`]): the resolver receives the arena as an argument.
 impl Resolver for Builder<'_> {
     fn name(&mut self, arena: &mut Arena, path: &str) -> Result<ExprId, String> {
-        if let Some(&e) = self.locals.get(path) {
+        if let Some(e) = self.locals.get(path) {
             return Ok(e);
         }
         if let Some(i) = self.decl.params.iter().position(|p| p.name == path) {
@@ -595,18 +775,24 @@ impl Resolver for Builder<'_> {
             };
         }
         if let Some((port, var)) = path.rsplit_once('.') {
-            if let Some(p) = self.decl.find_port(port) {
-                if !p.domain.variables().iter().any(|v| v.name == var) {
+            if let Some(pi) = self.decl.ports.iter().position(|p| p.name == port) {
+                let p = &self.decl.ports[pi];
+                let Some(k) = p.domain.variables().iter().position(|v| v.name == var) else {
                     let vars: Vec<&str> = p.domain.variables().iter().map(|v| v.name).collect();
                     return Err(format!(
                         "port `{port}` ({}) has no variable `{var}`; it has {}",
                         p.domain,
                         vars.join(", ")
                     ));
-                }
-                let full = format!("{}.{}", self.path, port);
-                let s = self.sink_port(&full, var)?;
-                return Ok(arena.sym(s));
+                };
+                let s = match self.sink.instance_port_variable(pi, k) {
+                    Some(s) => s,
+                    None => {
+                        let full = format!("{}.{}", self.path, port);
+                        self.sink_port(&full, var)?
+                    }
+                };
+                return Ok(self.sym_expr_in(arena, s));
             }
         }
         Err(self.unknown("name", path))
@@ -633,9 +819,17 @@ impl Resolver for Builder<'_> {
                     ..
                 }] => match p.rsplit_once('.') {
                     Some((port, var)) if self.decl.find_port(port).is_some() => {
-                        let full = format!("{}.{}", self.path, port);
                         std::mem::swap(self.sink.arena(), arena);
-                        let r = self.sink.in_stream(&full, var);
+                        let fast = self
+                            .port_indices(port, var)
+                            .and_then(|(pi, k)| self.sink.instance_in_stream(pi, k));
+                        let r = match fast {
+                            Some(e) => Ok(e),
+                            None => {
+                                let full = format!("{}.{}", self.path, port);
+                                self.sink.in_stream(&full, var)
+                            }
+                        };
                         std::mem::swap(self.sink.arena(), arena);
                         r
                     }
@@ -650,7 +844,7 @@ impl Resolver for Builder<'_> {
             };
             return Some(r);
         }
-        let f = self.functions.get(name)?.clone();
+        let f = self.functions.iter().find(|(n, _)| n == name)?.1.clone();
         let mut v = Vec::with_capacity(args.len());
         for a in args {
             match parse::lower(arena, a, self) {
@@ -665,5 +859,84 @@ impl Resolver for Builder<'_> {
 impl Builder<'_> {
     fn sink_port(&mut self, full: &str, var: &str) -> Result<SymId, String> {
         self.sink.port_variable(full, var)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locals_keep_insertion_order_and_replace_rebindings() {
+        let mut a = Arena::new();
+        let (x, y, z) = (a.sym(SymId(0)), a.sym(SymId(1)), a.sym(SymId(2)));
+        let mut l = Locals::default();
+        assert_eq!(l.get("T"), None);
+        l.insert("T", x);
+        l.insert("T_a", y);
+        // A prefix or extension of a name is another name.
+        assert_eq!(l.get("T"), Some(x));
+        assert_eq!(l.get("T_a"), Some(y));
+        assert_eq!(l.get("T_"), None);
+        assert_eq!(l.get("T_ab"), None);
+        l.insert("T", z);
+        assert_eq!(l.get("T"), Some(z));
+        assert_eq!(l.names().collect::<Vec<_>>(), ["T", "T_a"]);
+        l.clear();
+        assert_eq!(l.get("T"), None);
+        assert_eq!(l.names().count(), 0);
+    }
+
+    #[test]
+    fn builders_reuse_cleared_locals() {
+        struct Null(Arena, u32);
+        impl Sink for Null {
+            fn arena(&mut self) -> &mut Arena {
+                &mut self.0
+            }
+            fn new_variable(&mut self, _path: String, _attrs: VarAttrs) -> SymId {
+                self.1 += 1;
+                SymId(self.1 - 1)
+            }
+            fn port_variable(&mut self, p: &str, _var: &str) -> Result<SymId, String> {
+                Err(format!("no port `{p}`"))
+            }
+            fn in_stream(&mut self, p: &str, _var: &str) -> Result<ExprId, String> {
+                Err(format!("no port `{p}`"))
+            }
+            fn derivative(&mut self, _s: SymId) -> Result<ExprId, String> {
+                Err("no".into())
+            }
+            fn equation(&mut self, _r: ExprId, _o: EqOrigin) {}
+            fn initial_equation(&mut self, _r: ExprId, _o: EqOrigin) {}
+        }
+        let decl = ComponentDecl::new("T", "test", "test");
+        let ov = VarOverrides::default();
+        let mut sink = Null(Arena::new(), 0);
+        {
+            let mut b = Builder::new(&mut sink, "a", &decl, &[], &ov);
+            b.var("x", VarAttrs::new("m"));
+            assert!(b.local("x").is_some());
+        }
+        // The next instance starts without the previous instance's names.
+        let mut b = Builder::new(&mut sink, "b", &decl, &[], &ov);
+        assert_eq!(b.local("x"), None);
+        let e = b.expr("x").unwrap_err();
+        assert!(e.to_string().contains("unknown name `x`"), "{e}");
+    }
+
+    #[test]
+    fn parse_caches_share_trees_and_texts() {
+        let (a, ta) = parse_cached("x = y + 1").unwrap();
+        let (b, tb) = parse_cached("x = y + 1").unwrap();
+        assert!(Rc::ptr_eq(&a, &b));
+        assert!(Arc::ptr_eq(&ta, &tb));
+        assert_eq!(&*ta, "x = y + 1");
+        assert!(parse_cached("x = = 1").is_err());
+        let e1 = parse_expr_cached("2*x").unwrap();
+        let e2 = parse_expr_cached("2*x").unwrap();
+        assert!(Rc::ptr_eq(&e1, &e2));
+        assert_eq!(&*intern(""), "");
+        assert!(Arc::ptr_eq(&intern("K"), &intern("K")));
     }
 }

@@ -1,15 +1,20 @@
 //! Helpers shared by the components: parameter validation and the declaration macro.
 
-use t2t_domain::{BuildError, Builder, ComponentDecl, ParamKind};
+use t2t_domain::{BuildError, Builder, ComponentDecl, ParamKind, ParamValue};
 
 /// Checks every real and integer parameter of `decl` against its declared range (and that it
 /// is finite), so that no component builds with values it cannot represent.
 pub(crate) fn check_params(decl: &ComponentDecl, b: &Builder<'_>) -> Result<(), BuildError> {
-    for p in &decl.params {
+    for (i, p) in decl.params.iter().enumerate() {
         if !matches!(p.kind, ParamKind::Real | ParamKind::Integer) {
             continue;
         }
-        let v = b.value(&p.name)?;
+        // Values come in declaration order: index instead of looking each name up again.
+        let v = match b.param_values().get(i) {
+            Some(ParamValue::Real { value, .. }) => *value,
+            Some(ParamValue::Integer(n)) => *n as f64,
+            _ => b.value(&p.name)?,
+        };
         let bad = |message: String| {
             Err(BuildError::InvalidParam {
                 name: p.name.clone(),
