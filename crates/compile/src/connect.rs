@@ -34,22 +34,36 @@ pub(crate) fn connect(m: &mut FlatModel, sym_exprs: &mut SymExprs) -> Vec<Compil
     let n = m.ports.len();
     let mut uf: UnionFind<usize> = UnionFind::new(n);
     let mut in_any = vec![false; n];
-    let sets = std::mem::take(&mut m.connections);
-    for set in &sets {
-        let mut ids = Vec::with_capacity(set.len());
-        for p in set {
-            match m.port_index.get(p.as_str()) {
-                Some(&i) => {
-                    if ids.contains(&(i as usize)) {
-                        errors.push(CompileError::DuplicatePort { port: p.clone() });
+    let mut sets = std::mem::take(&mut m.connections);
+    // Ends given as path text (`Flattener::connect`) are looked up once, through a map borrowing
+    // the port paths; ends from the netlist arrive as port indices already.
+    if sets.has_paths() {
+        let mut by_path: FxHashMap<&str, u32> = FxHashMap::default();
+        by_path.reserve(n);
+        for (i, p) in m.ports.iter().enumerate() {
+            by_path.insert(p.path.as_str(), i as u32);
+        }
+        sets.resolve(|p| by_path.get(p).copied());
+    }
+    let mut ids = Vec::new();
+    for k in 0..sets.len() {
+        ids.clear();
+        for end in sets.set(k) {
+            match end {
+                Ok(i) => {
+                    let i = i as usize;
+                    if ids.contains(&i) {
+                        errors.push(CompileError::DuplicatePort {
+                            port: m.ports[i].path.clone(),
+                        });
                     }
-                    ids.push(i as usize);
+                    ids.push(i);
                 }
-                None => {
+                Err(p) => {
                     let suggestion = did_you_mean(p, m.ports.iter().map(|q| q.path.as_str()))
                         .map(str::to_string);
                     errors.push(CompileError::UnknownPort {
-                        port: p.clone(),
+                        port: p.to_string(),
                         suggestion,
                     });
                 }

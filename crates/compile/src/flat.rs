@@ -2,7 +2,6 @@
 //! flattened into dotted names (`engine1.hpc.outlet.p`), and the [`Flattener`] that builds it from
 //! component instances and connections.
 
-use rustc_hash::FxHashMap;
 use t2t_domain::{
     BuildError, Builder, Component, Domain, EqOrigin, MediumSpec, ParamValue, Sink, VarAttrs,
     VarKind, VarOverrides,
@@ -85,20 +84,126 @@ pub struct FlatModel {
     pub equations: Vec<FlatEquation>,
     /// Initial equations.
     pub initial_equations: Vec<FlatEquation>,
-    /// Ports in creation order.
+    /// Ports in creation order; an instance's ports are consecutive, in declaration order.
     pub ports: Vec<PortInfo>,
-    /// Port index by path.
-    pub port_index: FxHashMap<String, u32>,
     /// Instances in creation order.
     pub instances: Vec<InstanceInfo>,
-    /// Connection sets as given (port paths).
-    pub connections: Vec<Vec<String>>,
+    /// Connection sets as given, by port index (see [`Connections`]).
+    pub connections: Connections,
+}
+
+/// Connection sets: which ports each set joins, in the order given, stored as one list of
+/// port indices (no per-set allocation, no path strings: a 1e5-node model has about 1e6 ends).
+#[derive(Clone, Debug, Default)]
+pub struct Connections {
+    /// The ends of all sets, concatenated: a port index, or `PATH | i` for `paths[i]`, a path
+    /// given as text and not resolved yet.
+    ends: Vec<u32>,
+    /// One past the last end of each set in `ends`.
+    set_ends: Vec<u32>,
+    /// Port paths given as text (see [`Flattener::connect`]).
+    paths: Vec<String>,
+}
+
+/// Tag of an end of [`Connections::ends`] that refers to [`Connections::paths`].
+const PATH: u32 = 1 << 31;
+
+/// One end of a connection as handed to the [`Flattener`]: a port by index or by path.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) enum PortRef {
+    /// Index in [`FlatModel::ports`].
+    Port(u32),
+    /// A full port path, looked up when the model is finished.
+    Path(String),
+}
+
+impl Connections {
+    /// The number of sets.
+    pub fn len(&self) -> usize {
+        self.set_ends.len()
+    }
+
+    /// Whether there are no sets.
+    pub fn is_empty(&self) -> bool {
+        self.set_ends.is_empty()
+    }
+
+    /// The sets, each as indices into [`FlatModel::ports`]. In a model returned by
+    /// [`Flattener::finish`] every end is a port.
+    pub fn iter(&self) -> impl Iterator<Item = &[u32]> + '_ {
+        (0..self.set_ends.len()).map(|k| self.raw_set(k))
+    }
+
+    /// Set `k` with its ends still tagged (see [`Connections::ends`]).
+    fn raw_set(&self, k: usize) -> &[u32] {
+        let start = if k == 0 { 0 } else { self.set_ends[k - 1] };
+        &self.ends[start as usize..self.set_ends[k] as usize]
+    }
+
+    /// Adds a set.
+    pub(crate) fn push(&mut self, ends: impl IntoIterator<Item = PortRef>) {
+        for e in ends {
+            let raw = match e {
+                PortRef::Port(i) => i,
+                PortRef::Path(p) => {
+                    self.paths.push(p);
+                    PATH | (self.paths.len() - 1) as u32
+                }
+            };
+            self.ends.push(raw);
+        }
+        self.set_ends.push(self.ends.len() as u32);
+    }
+
+    /// Whether some end is still given by path.
+    pub(crate) fn has_paths(&self) -> bool {
+        self.ends.iter().any(|&raw| raw & PATH != 0)
+    }
+
+    /// Every end of every set, in order: a port index or the unresolved path.
+    pub(crate) fn ends(&self) -> impl Iterator<Item = Result<u32, &str>> + '_ {
+        self.ends.iter().map(|&raw| self.end(raw))
+    }
+
+    fn end(&self, raw: u32) -> Result<u32, &str> {
+        if raw & PATH == 0 {
+            Ok(raw)
+        } else {
+            Err(&self.paths[(raw & !PATH) as usize])
+        }
+    }
+
+    /// Replaces, in place, each end given by path that `find` knows by its port index.
+    pub(crate) fn resolve(&mut self, find: impl Fn(&str) -> Option<u32>) {
+        if self.paths.is_empty() {
+            return;
+        }
+        for k in 0..self.ends.len() {
+            let raw = self.ends[k];
+            if raw & PATH != 0 {
+                if let Some(i) = find(&self.paths[(raw & !PATH) as usize]) {
+                    self.ends[k] = i;
+                }
+            }
+        }
+    }
+
+    /// Set `k` as ports or unresolved paths.
+    pub(crate) fn set(&self, k: usize) -> impl Iterator<Item = Result<u32, &str>> + '_ {
+        self.raw_set(k).iter().map(|&raw| self.end(raw))
+    }
 }
 
 impl FlatModel {
     /// The info of a symbol.
     pub fn sym(&self, s: SymId) -> &SymInfo {
         &self.syms[s.0 as usize]
+    }
+
+    /// The index in [`FlatModel::ports`] of the port at full path `path` (the last one, should
+    /// two share a path). A scan over all ports: for diagnostics and occasional lookups.
+    pub fn port_by_path(&self, path: &str) -> Option<usize> {
+        self.ports.iter().rposition(|p| p.path == path)
     }
 
     /// The symbol named `name`.
@@ -349,8 +454,6 @@ impl Flattener {
                 vars.push(self.model.add_sym(name, Role::Variable, attrs.clone()));
             }
             let n = vars.len();
-            let idx = self.model.ports.len() as u32;
-            self.model.port_index.insert(port_path.clone(), idx);
             self.model.ports.push(PortInfo {
                 path: port_path,
                 domain: p.domain,
@@ -375,6 +478,13 @@ impl Flattener {
 
     /// Records a connection set (two or more port paths).
     pub fn connect(&mut self, ports: Vec<String>) {
+        self.model
+            .connections
+            .push(ports.into_iter().map(PortRef::Path));
+    }
+
+    /// Records a connection set of ports given by index or path.
+    pub(crate) fn connect_refs(&mut self, ports: impl IntoIterator<Item = PortRef>) {
         self.model.connections.push(ports);
     }
 
@@ -383,13 +493,19 @@ impl Flattener {
     /// # Errors
     /// Every connection problem found (unknown ports, domain or medium mismatches, signal inputs
     /// driven twice or not at all).
-    pub fn finish(mut self) -> Result<FlatModel, Vec<CompileError>> {
-        let errors = crate::connect::connect(&mut self.model, &mut self.sym_exprs);
+    pub fn finish(self) -> Result<FlatModel, Vec<CompileError>> {
+        let (model, errors) = self.finish_parts();
         if errors.is_empty() {
-            Ok(self.model)
+            Ok(model)
         } else {
             Err(errors)
         }
+    }
+
+    /// [`Flattener::finish`] returning the model also when connecting failed (for diagnostics).
+    pub(crate) fn finish_parts(mut self) -> (FlatModel, Vec<CompileError>) {
+        let errors = crate::connect::connect(&mut self.model, &mut self.sym_exprs);
+        (self.model, errors)
     }
 }
 
@@ -428,11 +544,10 @@ impl Sink for FlatModel {
     }
 
     fn port_variable(&mut self, port_path: &str, var: &str) -> Result<SymId, String> {
-        let &i = self
-            .port_index
-            .get(port_path)
+        let i = self
+            .port_by_path(port_path)
             .ok_or_else(|| format!("no port `{port_path}`"))?;
-        let p = &self.ports[i as usize];
+        let p = &self.ports[i];
         let k = p
             .domain
             .variables()
@@ -443,11 +558,10 @@ impl Sink for FlatModel {
     }
 
     fn in_stream(&mut self, port_path: &str, var: &str) -> Result<ExprId, String> {
-        let &i = self
-            .port_index
-            .get(port_path)
+        let i = self
+            .port_by_path(port_path)
             .ok_or_else(|| format!("no port `{port_path}`"))?;
-        let p = &self.ports[i as usize];
+        let p = &self.ports[i];
         let vars = p.domain.variables();
         let k = vars
             .iter()
@@ -464,7 +578,7 @@ impl Sink for FlatModel {
                 let name = format!("inStream({port_path}.{var})");
                 let attrs = self.syms[p.vars[k].0 as usize].attrs.clone();
                 let s = self.add_sym(name, Role::Variable, attrs);
-                self.ports[i as usize].in_stream[k] = Some(s);
+                self.ports[i].in_stream[k] = Some(s);
                 s
             }
         };

@@ -8,6 +8,7 @@
 //! parameter, `stage1.R` for a subsystem's, `R1.R` for a component's).
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use rustc_hash::FxHashMap;
 use t2t_domain::{
@@ -19,7 +20,7 @@ use t2t_expr::{Arena, ExprId, SymId};
 use t2t_netlist::{self as nl, codes, Code, Diagnostic, FileIdx, Netlist, Span, Value, ValueKind};
 
 use crate::error::{Anchor, CompileError};
-use crate::flat::{FlatModel, Flattener, Role};
+use crate::flat::{FlatModel, Flattener, PortRef, Role};
 
 /// Diagnostic codes of the compiler (the netlist uses E00xx-E04xx).
 pub mod compile_codes {
@@ -63,37 +64,95 @@ pub mod compile_codes {
 use compile_codes as cc;
 
 /// Where things are in the source, to turn later [`CompileError`]s into diagnostics.
+///
+/// Port spans (of the paths in connections) are only kept when connecting failed: the errors of
+/// the later stages point at components and equations, never at ports.
 #[derive(Debug, Default, Clone)]
 pub struct SpanIndex {
-    components: FxHashMap<String, Span>,
-    params: FxHashMap<(String, String), Span>,
+    /// Components and subsystem instances by full path.
+    components: FxHashMap<String, ComponentSpans>,
+    /// Spans of the parameter values given in the netlist, as (name id in `param_names`, span);
+    /// each component owns a range (see [`ComponentSpans::params`]).
+    params: Vec<(u32, Span)>,
+    /// Parameter names by id: a model has few distinct ones, so the spans do not own a copy each.
+    param_names: Vec<String>,
+    param_ids: FxHashMap<String, u32>,
+    /// Spans of the equations (then initial equations) of user-defined types, one list per type
+    /// and file, shared by the type's instances.
+    type_equations: Vec<Vec<Span>>,
     ports: FxHashMap<String, Span>,
-    equations: FxHashMap<(String, u32), Span>,
     model_params: FxHashMap<String, Span>,
     root: Option<Span>,
+}
+
+/// What the [`SpanIndex`] knows about one component.
+#[derive(Debug, Clone, Copy)]
+struct ComponentSpans {
+    span: Span,
+    /// Range in [`SpanIndex::params`].
+    params: (u32, u32),
+    /// Index in [`SpanIndex::type_equations`] for an instance of a user-defined type.
+    equations: Option<u32>,
 }
 
 impl SpanIndex {
     fn span(&self, a: &Anchor) -> Option<Span> {
         match a {
-            Anchor::Component(p) => self.components.get(p).copied(),
-            Anchor::Param(p, n) => self
-                .params
-                .get(&(p.clone(), n.clone()))
-                .or_else(|| self.components.get(p))
-                .copied(),
+            Anchor::Component(p) => self.components.get(p).map(|c| c.span),
+            Anchor::Param(p, n) => self.components.get(p).map(|c| {
+                // The last binding wins, as a map insert would.
+                self.params[c.params.0 as usize..c.params.1 as usize]
+                    .iter()
+                    .rev()
+                    .find(|(id, _)| self.param_names[*id as usize] == *n)
+                    .map_or(c.span, |x| x.1)
+            }),
             Anchor::Port(p) => self.ports.get(p).copied().or_else(|| {
                 let comp = p.rsplit_once('.').map_or(p.as_str(), |x| x.0);
-                self.components.get(comp).copied()
+                self.components.get(comp).map(|c| c.span)
             }),
-            Anchor::Equation(p, t) => self
-                .equations
-                .get(&(p.clone(), *t))
-                .or_else(|| self.components.get(p))
-                .copied(),
+            Anchor::Equation(p, t) => self.components.get(p).map(|c| {
+                c.equations
+                    .and_then(|u| self.type_equations[u as usize].get(*t as usize))
+                    .copied()
+                    .unwrap_or(c.span)
+            }),
             Anchor::ModelParam(n) => self.model_params.get(n).copied(),
             Anchor::None => None,
         }
+    }
+
+    /// Records the span of a parameter value of the component being instantiated.
+    fn push_param(&mut self, name: &str, span: Span) {
+        let id = match self.param_ids.get(name) {
+            Some(&id) => id,
+            None => {
+                let id = self.param_names.len() as u32;
+                self.param_names.push(name.to_string());
+                self.param_ids.insert(name.to_string(), id);
+                id
+            }
+        };
+        self.params.push((id, span));
+    }
+
+    /// Records a component whose parameter spans are `params[first_param..]`.
+    fn add_component(
+        &mut self,
+        path: String,
+        span: Span,
+        first_param: usize,
+        equations: Option<u32>,
+    ) {
+        let params = (first_param as u32, self.params.len() as u32);
+        self.components.insert(
+            path,
+            ComponentSpans {
+                span,
+                params,
+                equations,
+            },
+        );
     }
 
     /// A diagnostic for a compile error, pointing at the best known source position.
@@ -209,6 +268,11 @@ pub struct ModelInfo {
     pub instances: Vec<(String, String, bool)>,
 }
 
+/// A component type as a file's instances use it: the component, the user type of the file it
+/// comes from (the first of that name, for equation spans) and that type's entry in
+/// `SpanIndex::type_equations` once an instance built.
+type ResolvedType<'a> = (Arc<dyn Component>, Option<&'a nl::UserType>, Option<u32>);
+
 struct Ctx<'a> {
     net: &'a Netlist,
     reg: &'a Registry,
@@ -222,6 +286,9 @@ struct Ctx<'a> {
     info: ModelInfo,
     /// Initial equations of model files: (prefix, equation).
     initial: Vec<(String, nl::Equation)>,
+    /// The span of every end of every connection, in the order the flattener stores them (for
+    /// the diagnostics of connection errors).
+    conn_spans: Vec<Span>,
 }
 
 /// Instantiates a loaded netlist with the component types of `reg` and parameter overrides
@@ -257,6 +324,7 @@ pub fn instantiate_with(
         index: SpanIndex::default(),
         info: ModelInfo::default(),
         initial: Vec::new(),
+        conn_spans: Vec::new(),
     };
     let root = net.root_file();
     ctx.index.root = Some(root.span);
@@ -299,26 +367,35 @@ pub fn instantiate_with(
     let Ctx {
         flat,
         mut diags,
-        index,
+        mut index,
         info,
+        conn_spans,
         ..
     } = ctx;
     if diags.iter().any(Diagnostic::is_error) {
         return (None, diags, index, info);
     }
-    match flat.finish() {
-        Ok(mut m) => {
-            add_initial_equations(&mut m, &initial, net, &mut diags);
-            if diags.iter().any(Diagnostic::is_error) {
-                (None, diags, index, info)
-            } else {
-                (Some(m), diags, index, info)
+    let (mut m, errors) = flat.finish_parts();
+    if errors.is_empty() {
+        add_initial_equations(&mut m, &initial, net, &mut diags);
+        if diags.iter().any(Diagnostic::is_error) {
+            (None, diags, index, info)
+        } else {
+            (Some(m), diags, index, info)
+        }
+    } else {
+        // The first span given for each port path, now that they are needed.
+        for (end, &span) in m.connections.ends().zip(&conn_spans) {
+            let path = match end {
+                Ok(i) => m.ports[i as usize].path.as_str(),
+                Err(p) => p,
+            };
+            if !index.ports.contains_key(path) {
+                index.ports.insert(path.to_string(), span);
             }
         }
-        Err(errors) => {
-            diags.extend(errors.iter().map(|e| index.diagnostic(e)));
-            (None, diags, index, info)
-        }
+        diags.extend(errors.iter().map(|e| index.diagnostic(e)));
+        (None, diags, index, info)
     }
 }
 
@@ -446,12 +523,13 @@ impl Ctx<'_> {
         }
     }
 
+    /// Instantiates file `idx` under `prefix`; returns the ports it exposes, by name.
     fn file(
         &mut self,
         idx: FileIdx,
         prefix: &str,
         overrides: &HashMap<String, f64>,
-    ) -> FxHashMap<String, String> {
+    ) -> FxHashMap<String, PortRef> {
         let net = self.net;
         let Some(file) = net.file(idx) else {
             return FxHashMap::default();
@@ -484,16 +562,23 @@ impl Ctx<'_> {
             env.insert(p.name.value.clone(), value);
         }
         // User-defined types of this file.
-        let mut local_types: HashMap<String, TextComponent> = HashMap::new();
+        let mut local_types: FxHashMap<&str, Arc<dyn Component>> = FxHashMap::default();
         for ut in &file.types {
             let tc = self.user_type(ut, prefix);
-            local_types.insert(ut.name.value.clone(), tc);
+            local_types.insert(ut.name.value.as_str(), Arc::new(tc));
         }
+        // Component types by name, resolved once per file.
+        let mut types: FxHashMap<&str, ResolvedType<'_>> = FxHashMap::default();
+        // This file's built components by name: their first port and type, so that connection
+        // ends resolve to port indices without building path strings.
+        let mut built: FxHashMap<&str, (u32, Arc<dyn Component>)> = FxHashMap::default();
         // Components.
-        let mut exposed: FxHashMap<String, FxHashMap<String, String>> = FxHashMap::default();
+        let mut exposed: FxHashMap<&str, FxHashMap<String, PortRef>> = FxHashMap::default();
         for c in &file.components {
-            let path = format!("{prefix}{}", c.name.value);
-            self.index.components.insert(path.clone(), c.name.span);
+            let mut path = String::with_capacity(prefix.len() + c.name.value.len());
+            path.push_str(prefix);
+            path.push_str(&c.name.value);
+            let first_param = self.index.params.len();
             match &c.kind {
                 Some(nl::ComponentKind::File {
                     file: Some(sub),
@@ -519,85 +604,128 @@ impl Ctx<'_> {
                         .instances
                         .push((path.clone(), fpath.value.clone(), true));
                     let ports = self.file(*sub, &format!("{path}."), &sub_over);
-                    exposed.insert(c.name.value.clone(), ports);
+                    exposed.insert(c.name.value.as_str(), ports);
+                    self.index
+                        .add_component(path, c.name.span, first_param, None);
                 }
-                Some(nl::ComponentKind::File { file: None, .. }) | None => {}
+                Some(nl::ComponentKind::File { file: None, .. }) | None => {
+                    self.index
+                        .add_component(path, c.name.span, first_param, None);
+                }
                 Some(nl::ComponentKind::Type(t)) => {
                     self.info
                         .instances
                         .push((path.clone(), t.value.clone(), false));
-                    let comp: std::sync::Arc<dyn Component> = match local_types.get(&t.value) {
-                        Some(tc) => std::sync::Arc::new(tc.clone()),
-                        None => match self.reg.get(&t.value) {
-                            Some(c) => c.clone(),
-                            None => {
-                                let names: Vec<&str> = self
-                                    .reg
-                                    .names()
-                                    .chain(local_types.keys().map(String::as_str))
-                                    .collect();
-                                let hint = nl::did_you_mean(&t.value, names.iter().copied())
-                                    .map(|s| {
-                                        format!("did you mean `{s}`? `t2t list` shows every type")
-                                    })
-                                    .unwrap_or_else(|| {
-                                        "`t2t list` shows every component type".into()
-                                    });
-                                self.diags.push(
-                                    Diagnostic::error(
-                                        cc::UNKNOWN_TYPE,
-                                        format!("unknown component type `{}`", t.value),
-                                        t.span,
-                                    )
-                                    .with_path(path.clone())
-                                    .with_hint(hint),
-                                );
-                                continue;
-                            }
-                        },
+                    let resolved = match types.get(t.value.as_str()) {
+                        Some(r) => Some(r.clone()),
+                        None => {
+                            let comp = match local_types.get(t.value.as_str()) {
+                                Some(tc) => Some(tc.clone()),
+                                None => self.reg.get(&t.value).cloned(),
+                            };
+                            comp.map(|comp| {
+                                let ut = file.types.iter().find(|u| u.name.value == t.value);
+                                let r = (comp, ut, None);
+                                types.insert(t.value.as_str(), r.clone());
+                                r
+                            })
+                        }
                     };
-                    // The user type of this file the instance uses, if any (for equation spans).
-                    let ut = file.types.iter().find(|u| u.name.value == t.value);
-                    self.instance(c, ut, &path, comp.as_ref(), &env);
+                    let Some((comp, ut, eqs)) = resolved else {
+                        let names: Vec<&str> = self
+                            .reg
+                            .names()
+                            .chain(local_types.keys().copied())
+                            .collect();
+                        let hint = nl::did_you_mean(&t.value, names.iter().copied())
+                            .map(|s| format!("did you mean `{s}`? `t2t list` shows every type"))
+                            .unwrap_or_else(|| "`t2t list` shows every component type".into());
+                        self.diags.push(
+                            Diagnostic::error(
+                                cc::UNKNOWN_TYPE,
+                                format!("unknown component type `{}`", t.value),
+                                t.span,
+                            )
+                            .with_path(path.clone())
+                            .with_hint(hint),
+                        );
+                        self.index
+                            .add_component(path, c.name.span, first_param, None);
+                        continue;
+                    };
+                    let first_port = self.flat.model().ports.len() as u32;
+                    let ok = self.instance(c, ut, &path, comp.as_ref(), &env);
+                    // Remember equation spans of user types for later structural diagnostics.
+                    let equations = match (ok, ut) {
+                        (true, Some(ut)) => Some(eqs.unwrap_or_else(|| {
+                            let spans = ut
+                                .equations
+                                .iter()
+                                .chain(&ut.initial_equations)
+                                .map(|e| e.span)
+                                .collect();
+                            self.index.type_equations.push(spans);
+                            let id = (self.index.type_equations.len() - 1) as u32;
+                            if let Some(r) = types.get_mut(t.value.as_str()) {
+                                r.2 = Some(id);
+                            }
+                            id
+                        })),
+                        _ => None,
+                    };
+                    self.index
+                        .add_component(path, c.name.span, first_param, equations);
+                    if ok {
+                        built.insert(c.name.value.as_str(), (first_port, comp));
+                    }
                 }
             }
         }
         // Connections.
         for conn in &file.connections {
-            let mut ports = Vec::new();
+            let mut ports = Vec::with_capacity(conn.paths.len());
             for p in &conn.paths {
-                let full = self.resolve_port(&p.text, prefix, &exposed);
-                self.index.ports.entry(full.clone()).or_insert(p.span);
-                ports.push(full);
+                ports.push(Self::resolve_port(&p.text, prefix, &exposed, &built));
+                self.conn_spans.push(p.span);
             }
-            self.flat.connect(ports);
+            self.flat.connect_refs(ports);
         }
         for e in &file.initial_equations {
             self.initial.push((prefix.to_string(), e.clone()));
         }
-        // Ports this file exposes, as full paths.
+        // Ports this file exposes.
         let mut out = FxHashMap::default();
         for pa in &file.ports {
-            let full = self.resolve_port(&pa.target.text, prefix, &exposed);
-            out.insert(pa.name.value.clone(), full);
+            let end = Self::resolve_port(&pa.target.text, prefix, &exposed, &built);
+            out.insert(pa.name.value.clone(), end);
         }
         out
     }
 
+    /// A connection end `text` of the file instantiated under `prefix`: a port exposed by a
+    /// subsystem, a port of a component of this file by index, or else the full path, looked up
+    /// (and reported if unknown) when connecting.
     fn resolve_port(
-        &self,
         text: &str,
         prefix: &str,
-        exposed: &FxHashMap<String, FxHashMap<String, String>>,
-    ) -> String {
+        exposed: &FxHashMap<&str, FxHashMap<String, PortRef>>,
+        built: &FxHashMap<&str, (u32, Arc<dyn Component>)>,
+    ) -> PortRef {
         if let Some((head, rest)) = text.split_once('.') {
             if let Some(ports) = exposed.get(head) {
-                if let Some(full) = ports.get(rest) {
-                    return full.clone();
+                if let Some(end) = ports.get(rest) {
+                    return end.clone();
+                }
+            }
+            // `prefix + head + "." + rest` is this port's path, so the port found here is the one
+            // the full path names.
+            if let Some((first, comp)) = built.get(head) {
+                if let Some(j) = comp.decl().ports.iter().position(|p| p.name == rest) {
+                    return PortRef::Port(first + j as u32);
                 }
             }
         }
-        format!("{prefix}{text}")
+        PortRef::Path(format!("{prefix}{text}"))
     }
 
     fn user_type(&mut self, ut: &nl::UserType, prefix: &str) -> TextComponent {
@@ -675,6 +803,8 @@ impl Ctx<'_> {
         }
     }
 
+    /// Instantiates component `c` at `path`; returns whether it built (its diagnostics, if
+    /// any, are pushed either way).
     fn instance(
         &mut self,
         c: &nl::Component,
@@ -682,16 +812,14 @@ impl Ctx<'_> {
         path: &str,
         comp: &dyn Component,
         env: &HashMap<String, f64>,
-    ) {
+    ) -> bool {
         let decl = comp.decl();
         let mut ok = true;
         // Symbols of this instance (its parameters, ports and variables) are created from here on.
         let first_sym = self.flat.model().syms.len();
         // Unknown parameters.
         for b in &c.params {
-            self.index
-                .params
-                .insert((path.to_string(), b.name.value.clone()), b.value.span);
+            self.index.push_param(&b.name.value, b.value.span);
             if decl.find_param(&b.name.value).is_none() {
                 let names: Vec<&str> = decl.params.iter().map(|p| p.name.as_str()).collect();
                 let hint = match nl::did_you_mean(&b.name.value, names.iter().copied()) {
@@ -720,8 +848,11 @@ impl Ctx<'_> {
         let mut values = Vec::with_capacity(decl.params.len());
         for p in &decl.params {
             let given = c.params.iter().find(|b| b.name.value == p.name);
-            let full = format!("{path}.{}", p.name);
-            match self.param_value(p, given, &full, env, c.name.span) {
+            let mut full = String::with_capacity(path.len() + 1 + p.name.len());
+            full.push_str(path);
+            full.push('.');
+            full.push_str(&p.name);
+            match self.param_value(p, given, full, env, c.name.span) {
                 Some(v) => values.push(v),
                 None => ok = false,
             }
@@ -749,7 +880,7 @@ impl Ctx<'_> {
                 .insert(n.value.clone(), state_select(s.value));
         }
         if !ok {
-            return;
+            return false;
         }
         if let Err(e) = self.flat.add_instance(path, comp, &values, &ov) {
             let span = match &e {
@@ -781,38 +912,21 @@ impl Ctx<'_> {
                 )
                 .with_path(path.to_string()),
             );
-            return;
-        }
-        // Remember equation spans of user types for later structural diagnostics.
-        if let Some(nl::ComponentKind::Type(_)) = &c.kind {
-            let spans: Vec<Span> = user_type
-                .map(|ut| {
-                    ut.equations
-                        .iter()
-                        .chain(&ut.initial_equations)
-                        .map(|e| e.span)
-                        .collect()
-                })
-                .unwrap_or_default();
-            for (i, s) in spans.into_iter().enumerate() {
-                self.index.equations.insert((path.to_string(), i as u32), s);
-            }
+            return false;
         }
         // Unknown start/fixed names are a mistake worth reporting.
         // Only this instance's symbols (created since `first_sym`) carry its `path.` prefix; scanning
         // all symbols here made instantiation quadratic in the number of instances.
         if c.start.is_empty() {
-            return;
+            return true;
         }
-        let prefix = format!("{path}.");
-        let known: Vec<String> = self.flat.model().syms[first_sym..]
+        let known: Vec<&str> = self.flat.model().syms[first_sym..]
             .iter()
-            .filter(|s| s.name.starts_with(&prefix))
-            .map(|s| s.name[path.len() + 1..].to_string())
+            .filter_map(|s| s.name.strip_prefix(path)?.strip_prefix('.'))
             .collect();
         for b in &c.start {
-            if !known.iter().any(|k| k == &b.name.value) {
-                let hint = nl::did_you_mean(&b.name.value, known.iter().map(String::as_str))
+            if !known.iter().any(|k| *k == b.name.value) {
+                let hint = nl::did_you_mean(&b.name.value, known.iter().copied())
                     .map(|s| format!("did you mean `{s}`?"));
                 self.diags.push(
                     Diagnostic::error(
@@ -828,6 +942,7 @@ impl Ctx<'_> {
                 );
             }
         }
+        true
     }
 
     /// The span of equation `tag` of a user type (equations, then initial equations).
@@ -844,10 +959,11 @@ impl Ctx<'_> {
         &mut self,
         p: &ParamDecl,
         given: Option<&nl::Binding>,
-        full: &str,
+        full_path: String,
         env: &HashMap<String, f64>,
         comp_span: Span,
     ) -> Option<ParamValue> {
+        let full = full_path.as_str();
         let bad = |ctx: &mut Self, span: Span, code: Code, msg: String| {
             ctx.diags.push(
                 Diagnostic::error(code, format!("parameter `{full}`: {msg}"), span)
@@ -951,7 +1067,7 @@ impl Ctx<'_> {
                         self.used_free[i] = true;
                         self.flat.add_free_parameter(full, value, &p.unit)
                     }
-                    None => self.flat.add_parameter(full, value, &p.unit),
+                    None => self.flat.add_parameter_named(full_path, value, &p.unit),
                 };
                 Some(ParamValue::Real { value, expr })
             }

@@ -433,9 +433,14 @@ impl Compiled {
             }
             best
         };
-        for set in &self.model.flat.connections {
-            for w in set.windows(2) {
-                let (a, b) = (comp_of(&w[0]), comp_of(&w[1]));
+        let flat = &self.model.flat;
+        for set in flat.connections.iter() {
+            let paths: Vec<&str> = set
+                .iter()
+                .map(|&p| flat.ports[p as usize].path.as_str())
+                .collect();
+            for w in paths.windows(2) {
+                let (a, b) = (comp_of(w[0]), comp_of(w[1]));
                 let la = &w[0][a.len().min(w[0].len())..].trim_start_matches('.');
                 let lb = &w[1][b.len().min(w[1].len())..].trim_start_matches('.');
                 let _ = writeln!(
