@@ -60,7 +60,8 @@ pub struct PortInfo {
     pub medium: Option<String>,
     /// Symbols of the domain's variables, in [`Domain::variables`] order.
     pub vars: Vec<SymId>,
-    /// `inStream(...)` placeholder symbols made on request, by variable index.
+    /// `inStream(...)` placeholder symbols made on request, by variable index; empty for a
+    /// domain without stream variables (most ports: no allocation for them).
     pub in_stream: Vec<Option<SymId>>,
 }
 
@@ -453,7 +454,8 @@ impl Flattener {
                 name.push_str(v.name);
                 vars.push(self.model.add_sym(name, Role::Variable, attrs.clone()));
             }
-            let n = vars.len();
+            let has_streams = variables.iter().any(|v| v.kind == VarKind::Stream);
+            let n = if has_streams { vars.len() } else { 0 };
             self.model.ports.push(PortInfo {
                 path: port_path,
                 domain: p.domain,

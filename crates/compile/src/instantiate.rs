@@ -8,7 +8,7 @@
 //! parameter, `stage1.R` for a subsystem's, `R1.R` for a component's).
 
 use std::collections::HashMap;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use rustc_hash::FxHashMap;
 use t2t_domain::{
@@ -69,8 +69,11 @@ use compile_codes as cc;
 /// the later stages point at components and equations, never at ports.
 #[derive(Debug, Default, Clone)]
 pub struct SpanIndex {
-    /// Components and subsystem instances by full path.
-    components: FxHashMap<String, ComponentSpans>,
+    /// Components and subsystem instances with their full paths, in instantiation order.
+    components: Vec<(String, ComponentSpans)>,
+    /// Index in `components` by path, built on the first lookup: only diagnostics look
+    /// components up, so a model that compiles never pays for hashing 1e5 paths.
+    by_path: OnceLock<FxHashMap<String, u32>>,
     /// Spans of the parameter values given in the netlist, as (name id in `param_names`, span);
     /// each component owns a range (see [`ComponentSpans::params`]).
     params: Vec<(u32, Span)>,
@@ -96,10 +99,23 @@ struct ComponentSpans {
 }
 
 impl SpanIndex {
+    /// The component at `path` (the last recorded, should two share it).
+    fn component(&self, path: &str) -> Option<&ComponentSpans> {
+        let by_path = self.by_path.get_or_init(|| {
+            let mut m = FxHashMap::default();
+            m.reserve(self.components.len());
+            for (i, (p, _)) in self.components.iter().enumerate() {
+                m.insert(p.clone(), i as u32);
+            }
+            m
+        });
+        by_path.get(path).map(|&i| &self.components[i as usize].1)
+    }
+
     fn span(&self, a: &Anchor) -> Option<Span> {
         match a {
-            Anchor::Component(p) => self.components.get(p).map(|c| c.span),
-            Anchor::Param(p, n) => self.components.get(p).map(|c| {
+            Anchor::Component(p) => self.component(p).map(|c| c.span),
+            Anchor::Param(p, n) => self.component(p).map(|c| {
                 // The last binding wins, as a map insert would.
                 self.params[c.params.0 as usize..c.params.1 as usize]
                     .iter()
@@ -109,9 +125,9 @@ impl SpanIndex {
             }),
             Anchor::Port(p) => self.ports.get(p).copied().or_else(|| {
                 let comp = p.rsplit_once('.').map_or(p.as_str(), |x| x.0);
-                self.components.get(comp).map(|c| c.span)
+                self.component(comp).map(|c| c.span)
             }),
-            Anchor::Equation(p, t) => self.components.get(p).map(|c| {
+            Anchor::Equation(p, t) => self.component(p).map(|c| {
                 c.equations
                     .and_then(|u| self.type_equations[u as usize].get(*t as usize))
                     .copied()
@@ -145,14 +161,16 @@ impl SpanIndex {
         equations: Option<u32>,
     ) {
         let params = (first_param as u32, self.params.len() as u32);
-        self.components.insert(
+        self.components.push((
             path,
             ComponentSpans {
                 span,
                 params,
                 equations,
             },
-        );
+        ));
+        // A lookup before this component was recorded would have built the map without it.
+        self.by_path.take();
     }
 
     /// A diagnostic for a compile error, pointing at the best known source position.
@@ -1213,5 +1231,57 @@ fn eval_text(text: &str, env: &HashMap<String, f64>) -> Result<f64, (usize, usiz
         Ok(v)
     } else {
         Err((0, text.len(), format!("`{text}` evaluates to {v}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(start: usize) -> Span {
+        Span {
+            start,
+            end: start + 1,
+            ..Span::default()
+        }
+    }
+
+    #[test]
+    fn span_index_finds_components_params_and_equations() {
+        let mut ix = SpanIndex::default();
+        ix.push_param("R", at(11));
+        ix.add_component("R1".into(), at(10), 0, None);
+        assert_eq!(ix.span(&Anchor::Component("R1".into())), Some(at(10)));
+        // Recorded after a lookup built the path map: still found.
+        ix.type_equations.push(vec![at(30), at(31)]);
+        let first = ix.params.len();
+        ix.push_param("R", at(21));
+        ix.push_param("C", at(22));
+        ix.push_param("R", at(23));
+        ix.add_component("sub.R2".into(), at(20), first, Some(0));
+        assert_eq!(ix.span(&Anchor::Component("sub.R2".into())), Some(at(20)));
+        assert_eq!(
+            ix.span(&Anchor::Param("R1".into(), "R".into())),
+            Some(at(11))
+        );
+        // The last binding of a name wins; an unknown one falls back to the component.
+        assert_eq!(
+            ix.span(&Anchor::Param("sub.R2".into(), "R".into())),
+            Some(at(23))
+        );
+        assert_eq!(
+            ix.span(&Anchor::Param("sub.R2".into(), "C".into())),
+            Some(at(22))
+        );
+        assert_eq!(
+            ix.span(&Anchor::Param("R1".into(), "C".into())),
+            Some(at(10))
+        );
+        assert_eq!(ix.span(&Anchor::Equation("sub.R2".into(), 1)), Some(at(31)));
+        assert_eq!(ix.span(&Anchor::Equation("sub.R2".into(), 2)), Some(at(20)));
+        assert_eq!(ix.span(&Anchor::Equation("R1".into(), 0)), Some(at(10)));
+        // A port without a recorded span points at its component.
+        assert_eq!(ix.span(&Anchor::Port("sub.R2.p".into())), Some(at(20)));
+        assert_eq!(ix.span(&Anchor::Component("R3".into())), None);
     }
 }
