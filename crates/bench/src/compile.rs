@@ -13,6 +13,9 @@
 //! goes through the real front end: generate the RON text, [`t2t::load_str`], [`t2t::compile`].
 //! `t2t::compile` reports its wall time and `CompiledModel::stats.timings` the alias, structure
 //! and codegen stages; instantiation (netlist to flat model) is the rest of the compile time.
+//! `load_compile_s` (netlist text to compiled model: `load` plus `t2t::compile`) is what the
+//! targets and the SUMMARY line judge; `total_s` adds the bench's own generation of the RON
+//! text. `cpu_s` is the CPU time of all threads of the child over the whole run.
 //! With `--split` the child calls [`t2t_compile::instantiate`] and [`t2t_compile::compile_flat`]
 //! itself and times instantiation directly (same work, no facade).
 
@@ -120,6 +123,8 @@ pub fn run(args: &CompileArgs) -> Result<(), String> {
 
 /// Numbers of one child run, read back from its RESULT line.
 struct Measured {
+    /// Netlist text to compiled model (`load_compile_s`): what the targets are about. The
+    /// bench's own generation of the RON text is not part of compiling it.
     total_s: f64,
     cpu_s: f64,
     peak_mib: f64,
@@ -132,7 +137,7 @@ impl Measured {
                 .find_map(|kv| kv.strip_prefix(key)?.strip_prefix('=')?.parse::<f64>().ok())
         };
         Some(Self {
-            total_s: field("total_s")?,
+            total_s: field("load_compile_s").or_else(|| field("total_s"))?,
             cpu_s: field("cpu_s").unwrap_or(f64::NAN),
             peak_mib: field("peak_mib")?,
         })
@@ -352,13 +357,22 @@ fn peak_mib() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
-/// CPU time of this process in seconds: the on-CPU time of /proc/self/schedstat (ns), which,
-/// unlike wall time, does not grow when other processes share the cores.
+/// CPU time of this process in seconds, all threads (user + system time from /proc/self/stat,
+/// in USER_HZ = 100 ticks per second as the Linux ABI fixes it). Unlike wall time it does not grow
+/// when other processes share the cores; unlike the main thread's schedstat it also counts the
+/// compiler's worker threads.
 fn cpu_s() -> f64 {
-    std::fs::read_to_string("/proc/self/schedstat")
+    std::fs::read_to_string("/proc/self/stat")
         .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .map_or(f64::NAN, |ns| ns * 1e-9)
+        .and_then(|s| {
+            // Fields after the parenthesized command name; utime and stime are fields 14 and 15.
+            let rest = &s[s.rfind(')')? + 1..];
+            let mut f = rest.split_whitespace().skip(11);
+            let utime = f.next()?.parse::<f64>().ok()?;
+            let stime = f.next()?.parse::<f64>().ok()?;
+            Some((utime + stime) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
 }
 
 /// One model and size in this process: prints its RESULT line.
@@ -407,12 +421,18 @@ fn child(model: &str, n: usize, split: bool) -> Result<(), String> {
     let cpu_total_s = cpu_s() - cpu0;
     let mut line = format!(
         "RESULT bench=compile model={model} n={n} equations={} unknowns={} states={} \
-         total_s={total_s:.3} generate_s={generate_s:.3} load_s={load_s:.3} \
+         total_s={total_s:.3} load_compile_s={:.3} generate_s={generate_s:.3} load_s={load_s:.3} \
          instantiate_s={instantiate_s:.3}",
-        stats.equations, stats.unknowns, stats.states
+        stats.equations,
+        stats.unknowns,
+        stats.states,
+        load_s + compile_s
     );
     for (stage, s) in &stats.timings {
         let _ = write!(line, " {stage}_s={s:.3}");
+    }
+    for (stage, k) in &stats.arena_nodes {
+        let _ = write!(line, " nodes_{stage}={k}");
     }
     let _ = write!(
         line,
@@ -451,5 +471,10 @@ mod tests {
         let m =
             Measured::parse("RESULT bench=compile n=3 total_s=1.5 cpu_s=1.25 peak_mib=20").unwrap();
         assert_eq!((m.total_s, m.cpu_s, m.peak_mib), (1.5, 1.25, 20.0));
+        let m = Measured::parse(
+            "RESULT bench=compile n=3 total_s=1.5 load_compile_s=1.25 cpu_s=1 peak_mib=20",
+        )
+        .unwrap();
+        assert_eq!(m.total_s, 1.25, "the targets judge load + compile");
     }
 }

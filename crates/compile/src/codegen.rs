@@ -166,8 +166,6 @@ pub fn generate(
             flat.name_of(s)
         ))
     };
-    let residual = Program::compile(&flat.arena, &residuals, &mut |s| slot_of(s), &relations)
-        .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
 
     // Jacobian entries.
     // Jacobian entries: every residual's partials over the unknowns it reads, from one forward
@@ -209,17 +207,7 @@ pub fn generate(
     let jac_y_pos: Vec<u32> = y_entries.iter().map(|&(i, c, _)| pos(i, c)).collect();
     let jac_yp_pos: Vec<u32> = yp_entries.iter().map(|&(i, c, _)| pos(i, c)).collect();
     let jac_exprs: Vec<ExprId> = y_entries.iter().chain(&yp_entries).map(|e| e.2).collect();
-    let jacobian = Program::compile(&flat.arena, &jac_exprs, &mut |s| slot_of(s), &relations)
-        .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
-
     let indicator_exprs = relations.indicators(&mut flat.arena);
-    let indicators = Program::compile(
-        &flat.arena,
-        &indicator_exprs,
-        &mut |s| slot_of(s),
-        &relations,
-    )
-    .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
 
     // Outputs: every variable of the model (kept or eliminated), in creation order; internal
     // in-stream placeholders are left out.
@@ -244,8 +232,6 @@ pub fn generate(
         output_names.push(info.name.clone());
         output_units.push(info.attrs.unit.to_string());
     }
-    let outputs = Program::compile(&flat.arena, &output_exprs, &mut |s| slot_of(s), &relations)
-        .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
 
     // Initial equations, rewritten over the kept unknowns.
     let init_roots: Vec<ExprId> = flat.initial_equations.iter().map(|e| e.residual).collect();
@@ -287,15 +273,47 @@ pub fn generate(
             init_jac_exprs.push(d);
         }
     }
-    let init_residual = Program::compile(&flat.arena, &init_res, &mut |s| slot_of(s), &relations)
-        .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
-    let init_jacobian = Program::compile(
-        &flat.arena,
-        &init_jac_exprs,
-        &mut |s| slot_of(s),
-        &relations,
-    )
-    .map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?;
+
+    // Every expression is built; the programs only read the arena. The Jacobian program (usually
+    // the largest) compiles on a second thread while this one compiles the rest, in the order
+    // their errors were reported before.
+    let [residual, jacobian, indicators, outputs, init_residual, init_jacobian] = {
+        let arena = &flat.arena;
+        let relations = &relations;
+        let slot_of = &slot_of;
+        let compile =
+            move |roots: &[ExprId]| Program::compile(arena, roots, &mut |s| slot_of(s), relations);
+        let (jacobian, rest) = std::thread::scope(|scope| {
+            let jac = scope.spawn(|| compile(&jac_exprs));
+            let rest = [
+                compile(&residuals),
+                compile(&indicator_exprs),
+                compile(&output_exprs),
+                compile(&init_res),
+                compile(&init_jac_exprs),
+            ];
+            (jac.join(), rest)
+        });
+        let jacobian = jacobian.map_err(|_| {
+            CompileError::Internal("compiling the Jacobian program panicked".into())
+        })?;
+        let [residual, indicators, outputs, init_residual, init_jacobian] = rest;
+        let mut programs = Vec::with_capacity(6);
+        for p in [
+            residual,
+            jacobian,
+            indicators,
+            outputs,
+            init_residual,
+            init_jacobian,
+        ] {
+            programs.push(p.map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?);
+        }
+        let Ok(programs) = <[Program; 6]>::try_from(programs) else {
+            unreachable!("six programs were pushed")
+        };
+        programs
+    };
 
     let names: Vec<String> = dae.columns.iter().map(|&s| flat.name_of(s)).collect();
     let y0: Vec<f64> = dae
