@@ -272,6 +272,10 @@ pub struct Arena {
     /// The ids of the constants 0 and 1 once they exist (derivatives ask for them constantly).
     zero_id: Option<ExprId>,
     one_id: Option<ExprId>,
+    /// `id + 1` of the node of each symbol, by [`SymId`] (0: not created yet). Symbols are dense
+    /// and every equation names several, so they bypass the hash table: a lookup is one array
+    /// read instead of a probe that misses the cache in a table of millions of entries.
+    sym_nodes: Vec<u32>,
 }
 
 /// Mixes two words into a hash (the folded multiply of foldhash/wyhash): every input bit reaches
@@ -383,19 +387,16 @@ impl Arena {
 
     /// The node of symbol `s` if the arena has one (unlike [`Arena::sym`], never creates it).
     pub fn find_sym(&self, s: SymId) -> Option<ExprId> {
-        let node = Node::Sym(s);
-        let h = short_hash(&node, &[]);
-        let nodes = &self.nodes;
-        self.interned
-            .find(h, |id| nodes[id as usize] == node)
-            .ok()
-            .map(ExprId)
+        match self.sym_nodes.get(s.0 as usize) {
+            Some(&k) if k != 0 => Some(ExprId(k - 1)),
+            _ => None,
+        }
     }
 
     /// Interns a node that is not a call (one table probe).
     #[inline(always)]
     fn intern(&mut self, node: Node) -> ExprId {
-        debug_assert!(!matches!(node, Node::Call { .. }));
+        debug_assert!(!matches!(node, Node::Call { .. } | Node::Sym(_)));
         let h = short_hash(&node, &[]);
         self.interned.reserve_one();
         let nodes = &self.nodes;
@@ -449,7 +450,18 @@ impl Arena {
 
     /// A symbol node.
     pub fn sym(&mut self, s: SymId) -> ExprId {
-        self.intern(Node::Sym(s))
+        if let Some(e) = self.find_sym(s) {
+            return e;
+        }
+        let i = s.0 as usize;
+        if i >= self.sym_nodes.len() {
+            self.sym_nodes
+                .resize((i + 1).max(2 * self.sym_nodes.len()), 0);
+        }
+        let id = self.next_id();
+        self.nodes.push(Node::Sym(s));
+        self.sym_nodes[i] = id + 1;
+        ExprId(id)
     }
 
     /// Simulation time.
