@@ -375,6 +375,19 @@ impl Flattener {
         Self::default()
     }
 
+    /// A flattener with room reserved for about `components` component instances, so that the
+    /// node, symbol and equation lists of a large model do not grow (and copy) step by step.
+    /// Unused capacity of these front-to-back lists costs address space, not memory.
+    pub fn with_capacity(components: usize) -> Self {
+        let mut f = Self::default();
+        // Generous per-component estimates (a thermal mass writes ~10 nodes and ~5 symbols, a
+        // gas orifice ~90 nodes): reserved but untouched pages are never faulted in.
+        f.model.arena.reserve_nodes(components.saturating_mul(32));
+        f.model.syms.reserve(components.saturating_mul(8));
+        f.model.equations.reserve(components.saturating_mul(4));
+        f
+    }
+
     /// Read access to the model built so far.
     pub fn model(&self) -> &FlatModel {
         &self.model

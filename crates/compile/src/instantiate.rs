@@ -337,7 +337,7 @@ pub fn instantiate_with(
         used_set: vec![false; set.len()],
         free,
         used_free: vec![false; free.len()],
-        flat: Flattener::new(),
+        flat: Flattener::with_capacity(net.files.iter().map(|f| f.components.len()).sum()),
         diags: Vec::new(),
         index: SpanIndex::default(),
         info: ModelInfo::default(),

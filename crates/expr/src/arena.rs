@@ -339,6 +339,14 @@ impl Arena {
         Self::default()
     }
 
+    /// Reserves room for `additional` more nodes. Only the node list is reserved: it is filled
+    /// front to back, so untouched capacity costs address space, not memory, and growth never
+    /// copies it. The hash-consing table grows on its own (reserving it would touch every page,
+    /// since hashes spread entries over the whole table).
+    pub fn reserve_nodes(&mut self, additional: usize) {
+        self.nodes.reserve(additional);
+    }
+
     /// Number of nodes.
     pub fn len(&self) -> usize {
         self.nodes.len()
