@@ -298,21 +298,17 @@ pub fn generate(
             CompileError::Internal("compiling the Jacobian program panicked".into())
         })?;
         let [residual, indicators, outputs, init_residual, init_jacobian] = rest;
-        let mut programs = Vec::with_capacity(6);
-        for p in [
-            residual,
-            jacobian,
-            indicators,
-            outputs,
-            init_residual,
-            init_jacobian,
-        ] {
-            programs.push(p.map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))?);
-        }
-        let Ok(programs) = <[Program; 6]>::try_from(programs) else {
-            unreachable!("six programs were pushed")
+        let bound = |p: Result<Program, t2t_expr::ProgramError>| {
+            p.map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))
         };
-        programs
+        [
+            bound(residual)?,
+            bound(jacobian)?,
+            bound(indicators)?,
+            bound(outputs)?,
+            bound(init_residual)?,
+            bound(init_jacobian)?,
+        ]
     };
 
     let names: Vec<String> = dae.columns.iter().map(|&s| flat.name_of(s)).collect();
