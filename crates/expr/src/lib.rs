@@ -18,6 +18,7 @@ mod arena;
 mod diff;
 mod display;
 mod external;
+mod function;
 pub mod parse;
 mod program;
 mod scratch;
@@ -28,6 +29,7 @@ pub use arena::{
 };
 pub use diff::{DiffError, SparseJacobian};
 pub use external::{max_partial_error, ExternalFunction, FnExternal};
+pub use function::{ExprFunction, FunctionError};
 pub use program::{EvalContext, Program, ProgramError, RelationTable, Slot, Workspace};
 pub use table::{Extrapolation, Table1D, Table2D, TableError};
 

@@ -262,6 +262,17 @@ impl Program {
         }
     }
 
+    /// Grows `ws` to fit this program (a workspace made for a smaller program, or an empty
+    /// one); allocates only when it is too small.
+    pub fn fit(&self, ws: &mut Workspace) {
+        if ws.regs.len() < self.instrs.len() {
+            ws.regs.resize(self.instrs.len(), 0.0);
+        }
+        if ws.args.len() < self.max_args {
+            ws.args.resize(self.max_args, 0.0);
+        }
+    }
+
     /// Evaluates every output into `out` (`out.len() == self.n_outputs()`).
     ///
     /// # Panics

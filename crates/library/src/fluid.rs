@@ -5,7 +5,10 @@
 //! These components do not use the media crate yet: `cp`, `R` (and `gamma`) are parameters and
 //! the `medium` text parameter only labels the ports.
 
+use std::sync::{Arc, OnceLock};
+
 use t2t_domain::{ComponentDecl, Domain, ParamDecl, PortDecl, VarAttrs};
+use t2t_expr::{ExprFunction, ExternalFunction};
 
 use crate::util::{component, invalid};
 
@@ -247,16 +250,22 @@ component!(
     }
 );
 
+/// Arguments of the orifice flow function: port pressures, upstream-candidate enthalpies
+/// (`inStream` of each port) and the parameters.
+const ORIFICE_FLOW_ARGS: &[&str] = &[
+    "pa", "pb", "ha", "hb", "Cd", "A", "gamma", "R", "cp", "dp_small",
+];
+
 /// Named intermediate expressions of the orifice flow function, in definition order.
 const ORIFICE_LETS: &[(&str, &str)] = &[
     ("pr_crit", "(2/(gamma + 1))^(gamma/(gamma - 1))"),
-    ("T_a", "max(inStream(a.h_outflow)/cp, 1)"),
-    ("T_b", "max(inStream(b.h_outflow)/cp, 1)"),
-    ("s_lin", "min(max(0.5 + 0.5*(a.p - b.p)/dp_small, 0), 1)"),
+    ("T_a", "max(ha/cp, 1)"),
+    ("T_b", "max(hb/cp, 1)"),
+    ("s_lin", "min(max(0.5 + 0.5*(pa - pb)/dp_small, 0), 1)"),
     ("s_up", "s_lin^2*(3 - 2*s_lin)"),
     ("T_up", "T_b + (T_a - T_b)*s_up"),
-    ("p_a", "max(a.p, 1)"),
-    ("p_b", "max(b.p, 1)"),
+    ("p_a", "max(pa, 1)"),
+    ("p_b", "max(pb, 1)"),
     ("p_up", "max(p_a, p_b)"),
     ("pr_ab", "max(p_b/p_a, pr_crit)"),
     ("pr_ba", "max(p_a/p_b, pr_crit)"),
@@ -268,8 +277,12 @@ const ORIFICE_LETS: &[(&str, &str)] = &[
     ("delta", "(gamma - 1)/gamma*dp_small/p_up"),
 ];
 
+/// The value of the orifice flow function.
+const ORIFICE_FLOW: &str = "Cd*A*p_up*sqrt(2*gamma/((gamma - 1)*R*T_up))*regRoot(psi, delta)";
+
 const ORIFICE_EQS: &[&str] = &[
-    "m_flow = Cd*A*p_up*sqrt(2*gamma/((gamma - 1)*R*T_up))*regRoot(psi, delta)",
+    "m_flow = orificeFlow(a.p, b.p, inStream(a.h_outflow), inStream(b.h_outflow), Cd, A, gamma, \
+     R, cp, dp_small)",
     "a.m_flow = m_flow",
     "a.m_flow + b.m_flow = 0",
     "a.h_outflow = inStream(b.h_outflow)",
@@ -278,12 +291,36 @@ const ORIFICE_EQS: &[&str] = &[
     "b.far_outflow = inStream(a.far_outflow)",
 ];
 
+/// The orifice flow function, defined (parsed, compiled) once per process and called by every
+/// orifice instance: one call node per instance instead of ~120 expression nodes, and its
+/// partial derivatives derived once for all instances.
+fn orifice_flow_function() -> Arc<dyn ExternalFunction> {
+    static FLOW: OnceLock<Arc<dyn ExternalFunction>> = OnceLock::new();
+    FLOW.get_or_init(|| {
+        Arc::new(
+            ExprFunction::new(
+                "t2t.GasOrifice.orificeFlow",
+                ORIFICE_FLOW_ARGS,
+                ORIFICE_LETS,
+                ORIFICE_FLOW,
+            )
+            .expect("the orifice flow function is well formed (checked by its unit test)"),
+        )
+    })
+    .clone()
+}
+
 fn orifice_decl() -> ComponentDecl {
-    let mut eqs: Vec<String> = ORIFICE_LETS
-        .iter()
-        .map(|(n, e)| format!("{n} := {e}"))
-        .collect();
-    eqs.extend(ORIFICE_EQS.iter().map(|s| s.to_string()));
+    let mut eqs: Vec<String> = ORIFICE_EQS.iter().map(|s| s.to_string()).collect();
+    eqs.push(format!(
+        "where orificeFlow({}) := {ORIFICE_FLOW}",
+        ORIFICE_FLOW_ARGS.join(", ")
+    ));
+    eqs.extend(
+        ORIFICE_LETS
+            .iter()
+            .map(|(n, e)| format!("  with {n} := {e}")),
+    );
     let mut d = ComponentDecl::new(
         "GasOrifice",
         "fluid",
@@ -343,10 +380,7 @@ component!(
             "m_flow",
             VarAttrs::new("kg/s").start(0.0).nominal(1.0).doc("mass flow from a to b"),
         );
-        for (name, text) in ORIFICE_LETS {
-            let e = b.expr(text)?;
-            b.let_expr(name, e);
-        }
+        b.function("orificeFlow", orifice_flow_function());
         b.eqs(ORIFICE_EQS)
     }
 );
