@@ -349,7 +349,9 @@ fn round(
     for &a in &children {
         let (r, s) = uf.find(a);
         let member = m.syms[a].attrs.clone();
-        let rep = &mut m.syms[r].attrs;
+        let rep = &m.syms[r].attrs;
+        let mut start = rep.start;
+        let mut fixed = rep.fixed;
         if let Some(st) = member.start {
             if member.fixed {
                 if rep.fixed {
@@ -370,19 +372,31 @@ fn round(
                         });
                     }
                 } else {
-                    rep.start = Some(s * st);
-                    rep.fixed = true;
+                    start = Some(s * st);
+                    fixed = true;
                 }
-            } else if rep.start.is_none() {
-                rep.start = Some(s * st);
+            } else if start.is_none() {
+                start = Some(s * st);
             }
         }
-        rep.nominal = match (rep.nominal, member.nominal) {
+        let nominal = match (rep.nominal, member.nominal) {
             (Some(x), Some(y)) => Some(x.max(y)),
             (x, y) => x.or(y),
         };
-        if member.state_select > rep.state_select {
-            rep.state_select = member.state_select;
+        let state_select = rep.state_select.max(member.state_select);
+        // Attributes are shared between symbols: copy the representative's only when the merge
+        // changes them.
+        let same = |x: Option<f64>, y: Option<f64>| x.map(f64::to_bits) == y.map(f64::to_bits);
+        if !(same(start, rep.start)
+            && fixed == rep.fixed
+            && same(nominal, rep.nominal)
+            && state_select == rep.state_select)
+        {
+            let rep = std::sync::Arc::make_mut(&mut m.syms[r].attrs);
+            rep.start = start;
+            rep.fixed = fixed;
+            rep.nominal = nominal;
+            rep.state_select = state_select;
         }
     }
     // Replacement expressions: the non-roots and the roots still bound, in ascending order.

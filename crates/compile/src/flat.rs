@@ -2,6 +2,9 @@
 //! flattened into dotted names (`engine1.hpc.outlet.p`), and the [`Flattener`] that builds it from
 //! component instances and connections.
 
+use std::sync::Arc;
+
+use rustc_hash::FxHashMap;
 use t2t_domain::{
     BuildError, Builder, Component, Domain, EqOrigin, MediumSpec, ParamValue, Sink, VarAttrs,
     VarKind, VarOverrides,
@@ -34,8 +37,10 @@ pub struct SymInfo {
     pub name: String,
     /// Meaning.
     pub role: Role,
-    /// Attributes (unit, start, nominal...).
-    pub attrs: VarAttrs,
+    /// Attributes (unit, start, nominal...), shared between symbols with equal attributes (every
+    /// port variable of a domain, every parameter of a unit): a 1e5-instance model would
+    /// otherwise hold millions of copies. Change one with [`Arc::make_mut`].
+    pub attrs: Arc<VarAttrs>,
     /// The derivative symbol, once one was created.
     pub der: Option<SymId>,
 }
@@ -217,6 +222,11 @@ impl FlatModel {
 
     /// Creates a symbol.
     pub fn add_sym(&mut self, name: String, role: Role, attrs: VarAttrs) -> SymId {
+        self.add_sym_shared(name, role, Arc::new(attrs))
+    }
+
+    /// Creates a symbol whose attributes are shared with others.
+    pub fn add_sym_shared(&mut self, name: String, role: Role, attrs: Arc<VarAttrs>) -> SymId {
         let id = SymId(self.syms.len() as u32);
         self.syms.push(SymInfo {
             name,
@@ -263,7 +273,9 @@ pub struct Flattener {
     sym_exprs: SymExprs,
     /// The attributes of each domain's port variables (by `Domain as usize`), built once: every
     /// port of the model would otherwise intern the same unit and doc strings again.
-    port_attrs: Vec<Option<Vec<VarAttrs>>>,
+    port_attrs: Vec<Option<Vec<Arc<VarAttrs>>>>,
+    /// The attributes of parameters, by unit (a parameter has a unit and nothing else).
+    param_attrs: FxHashMap<String, Arc<VarAttrs>>,
 }
 
 /// The expression `arena.sym(s)` of each symbol, once made. Only ever holds what the arena
@@ -354,7 +366,7 @@ impl Sink for InstanceSink<'_> {
                 let (path, base) = (&p.path, p.vars[var]);
                 let name = format!("inStream({path}.{})", p.domain.variables()[var].name);
                 let attrs = self.model.syms[base.0 as usize].attrs.clone();
-                let s = self.model.add_sym(name, Role::Variable, attrs);
+                let s = self.model.add_sym_shared(name, Role::Variable, attrs);
                 self.model.ports[self.first_port + port].in_stream[var] = Some(s);
                 s
             }
@@ -400,9 +412,17 @@ impl Flattener {
 
     /// [`Flattener::add_parameter`] taking the name by value (no copy of the path).
     pub fn add_parameter_named(&mut self, path: String, value: f64, unit: &str) -> ExprId {
+        let attrs = match self.param_attrs.get(unit) {
+            Some(a) => a.clone(),
+            None => {
+                let a = Arc::new(VarAttrs::new(unit));
+                self.param_attrs.insert(unit.to_string(), a.clone());
+                a
+            }
+        };
         let s = self
             .model
-            .add_sym(path, Role::Parameter { value }, VarAttrs::new(unit));
+            .add_sym_shared(path, Role::Parameter { value }, attrs);
         self.sym_exprs.expr(&mut self.model.arena, s)
     }
 
@@ -465,7 +485,10 @@ impl Flattener {
                 name.push_str(&port_path);
                 name.push('.');
                 name.push_str(v.name);
-                vars.push(self.model.add_sym(name, Role::Variable, attrs.clone()));
+                vars.push(
+                    self.model
+                        .add_sym_shared(name, Role::Variable, attrs.clone()),
+                );
             }
             let has_streams = variables.iter().any(|v| v.kind == VarKind::Stream);
             let n = if has_streams { vars.len() } else { 0 };
@@ -525,7 +548,7 @@ impl Flattener {
 }
 
 /// The attributes of the port variables of `domain`, in [`Domain::variables`] order.
-fn port_attrs_of(cache: &mut Vec<Option<Vec<VarAttrs>>>, domain: Domain) -> &[VarAttrs] {
+fn port_attrs_of(cache: &mut Vec<Option<Vec<Arc<VarAttrs>>>>, domain: Domain) -> &[Arc<VarAttrs>] {
     let i = domain as usize;
     if cache.len() <= i {
         cache.resize(i + 1, None);
@@ -543,7 +566,7 @@ fn port_attrs_of(cache: &mut Vec<Option<Vec<VarAttrs>>>, domain: Domain) -> &[Va
                 if physical_zero_invalid && matches!(v.kind, VarKind::Across | VarKind::Stream) {
                     attrs.start = Some(v.nominal);
                 }
-                attrs
+                Arc::new(attrs)
             })
             .collect()
     })
@@ -592,7 +615,7 @@ impl Sink for FlatModel {
             None => {
                 let name = format!("inStream({port_path}.{var})");
                 let attrs = self.syms[p.vars[k].0 as usize].attrs.clone();
-                let s = self.add_sym(name, Role::Variable, attrs);
+                let s = self.add_sym_shared(name, Role::Variable, attrs);
                 self.ports[i].in_stream[k] = Some(s);
                 s
             }
