@@ -113,6 +113,36 @@ fn heat_capacitors_reach_the_energy_conserving_mean() {
 }
 
 #[test]
+fn radiation_cooling_follows_the_implicit_analytic_solution() {
+    let (h, rows) = run_example(
+        "radiation_cooling.ron",
+        &["--rtol", "1e-10", "--atol", "1e-10"],
+    );
+    let (t, temp) = (column(&h, &rows, "time"), column(&h, &rows, "plate.T"));
+    // C dT/dt = -sigma epsA (T^4 - Tb^4) integrates in closed form: with k = sigma epsA / C and
+    // G(T) = (ln((T - Tb)/(T + Tb)) - 2 atan(T/Tb)) / (4 Tb^3), t = (G(T0) - G(T)) / k.
+    let (sigma, eps_a, c, tb, t0) = (5.670374419e-8, 0.5, 1000.0, 300.0, 1000.0);
+    let k = sigma * eps_a / c;
+    let g = |x: f64| (((x - tb) / (x + tb)).ln() - 2.0 * (x / tb).atan()) / (4.0 * tb.powi(3));
+    for i in 1..t.len() {
+        let t_exact = (g(t0) - g(temp[i])) / k;
+        assert!(
+            ((t_exact - t[i]) / t[i]).abs() < 1e-7,
+            "at t = {}: T = {} would be reached at {t_exact}",
+            t[i],
+            temp[i]
+        );
+    }
+    let last = temp.len() - 1;
+    assert!((t[last] - 600.0).abs() < 1e-9);
+    assert!(
+        (temp[last] - 321.2414345).abs() < 1e-5,
+        "T(600 s) = {}",
+        temp[last]
+    );
+}
+
+#[test]
 fn choked_isothermal_blowdown_decays_exponentially() {
     let (h, rows) = run_example("plenum_blowdown.ron", &["--rtol", "1e-9", "--atol", "1e-6"]);
     let (t, p) = (column(&h, &rows, "time"), column(&h, &rows, "tank.p"));

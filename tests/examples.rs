@@ -162,6 +162,15 @@ const EXPECTED: &[Expected] = &[
         equations: 11,
         states: 6,
     },
+    // plate (T, port.T, port.Q_flow), rad (a, b: T and Q_flow each), room (port): the room's
+    // port temperature is the constant Tb, plate.port.T and rad.a.T alias plate.T, every heat
+    // flow aliases +-rad.a.Q_flow. Left: C der(T) = -rad.a.Q_flow and
+    // rad.a.Q_flow = radiation(T, Tb, epsA). 2 unknowns, 1 state.
+    Expected {
+        file: "radiation_cooling.ron",
+        equations: 2,
+        states: 1,
+    },
     // Index-3 pendulum: 5 equations in x, y, vx, vy, F. Pantelides differentiates the constraint
     // twice and der(x) = vx, der(y) = vy once (4 new equations, 4 new derivative unknowns:
     // der(y), der(vy), der2(x), der2(y) are dummy; der(x), der(vx) are the state derivatives).

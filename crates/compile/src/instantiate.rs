@@ -15,8 +15,8 @@ use t2t_domain::{
     Component, ComponentDecl, Domain, MediumSpec, ParamDecl, ParamDefault, ParamKind, ParamValue,
     PortDecl, Registry, StateSelect, TextComponent, VarAttrs, VarOverrides,
 };
-use t2t_expr::parse::{self, Resolver};
-use t2t_expr::{Arena, ExprId, SymId};
+use t2t_expr::parse::{self, is_builtin_function, Resolver};
+use t2t_expr::{Arena, ExprFunction, ExprId, ExternalFunction, FunctionError, SymId};
 use t2t_netlist::{self as nl, codes, Code, Diagnostic, FileIdx, Netlist, Span, Value, ValueKind};
 
 use crate::error::{Anchor, CompileError};
@@ -579,10 +579,12 @@ impl Ctx<'_> {
             };
             env.insert(p.name.value.clone(), value);
         }
-        // User-defined types of this file.
+        // Functions of this file, then its user-defined types (which may call them).
+        let functions = self.functions(file, prefix);
         let mut local_types: FxHashMap<&str, Arc<dyn Component>> = FxHashMap::default();
         for ut in &file.types {
-            let tc = self.user_type(ut, prefix);
+            let mut tc = self.user_type(ut, prefix);
+            tc.functions.clone_from(&functions);
             local_types.insert(ut.name.value.as_str(), Arc::new(tc));
         }
         // Component types by name, resolved once per file.
@@ -746,6 +748,77 @@ impl Ctx<'_> {
         PortRef::Path(format!("{prefix}{text}"))
     }
 
+    /// The functions of `file`, each defined (parsed, compiled) once; a definition that fails is
+    /// reported at its text and left out, so calls of it report an unknown function as well.
+    fn functions(
+        &mut self,
+        file: &nl::ModelFile,
+        prefix: &str,
+    ) -> Vec<(String, Arc<dyn ExternalFunction>)> {
+        let mut out: Vec<(String, Arc<dyn ExternalFunction>)> = Vec::new();
+        for f in &file.functions {
+            let fname = f.name.value.as_str();
+            let path = format!("{prefix}functions.{fname}");
+            let report = |ctx: &mut Self, message: String, span: Span| {
+                ctx.diags
+                    .push(Diagnostic::error(cc::BUILD, message, span).with_path(path.clone()));
+            };
+            if is_builtin_function(fname) {
+                report(
+                    self,
+                    format!("function `{fname}` has the name of a built-in function"),
+                    f.name.span,
+                );
+                continue;
+            }
+            let Some(output) = &f.output else {
+                continue; // reported by the netlist loader
+            };
+            let inputs: Vec<&str> = f.inputs.iter().map(|i| i.value.as_str()).collect();
+            let lets: Vec<(&str, &str)> = f
+                .intermediates
+                .iter()
+                .map(|(n, e)| (n.value.as_str(), e.value.as_str()))
+                .collect();
+            let callable: Vec<(&str, Arc<dyn ExternalFunction>)> =
+                out.iter().map(|(n, g)| (n.as_str(), g.clone())).collect();
+            // The name identifies the function in the arena: qualified by its file, so equal
+            // names in two files stay two functions, and the same file included twice defines
+            // the same function twice (hash-consed to one).
+            let qualified = format!("{}::{fname}", self.net.sources.name(file.file));
+            match ExprFunction::with_functions(&qualified, &inputs, &lets, &output.value, &callable)
+            {
+                Ok(g) => out.push((fname.to_string(), Arc::new(g))),
+                Err(e) => {
+                    let span = match &e {
+                        FunctionError::Parse { part, error, .. } => {
+                            let text = if part == "output" {
+                                Some(output)
+                            } else {
+                                f.intermediates
+                                    .iter()
+                                    .find(|(n, _)| &n.value == part)
+                                    .map(|(_, t)| t)
+                            };
+                            text.map_or(f.name.span, |t| {
+                                t.span.range_within_string(
+                                    &self.net.sources,
+                                    error.span.start,
+                                    error.span.end.max(error.span.start + 1),
+                                )
+                            })
+                        }
+                        FunctionError::Duplicate { .. } => f.name.span,
+                        FunctionError::ReadsTime { .. } => output.span,
+                    };
+                    let message = e.to_string().replace(&qualified, fname);
+                    report(self, message, span);
+                }
+            }
+        }
+        out
+    }
+
     fn user_type(&mut self, ut: &nl::UserType, prefix: &str) -> TextComponent {
         let doc = ut.doc.as_ref().map_or_else(
             || format!("user-defined type {}", ut.name.value),
@@ -818,6 +891,7 @@ impl Ctx<'_> {
                 .iter()
                 .map(|e| e.text.clone())
                 .collect(),
+            functions: Vec::new(),
         }
     }
 

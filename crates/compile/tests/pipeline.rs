@@ -137,6 +137,7 @@ fn mtk_1358_structurally_nonsingular_example_compiles() {
             "i1 = i2".into(),
         ],
         initial_equations: vec![],
+        functions: vec![],
     };
     f.add_instance("m", &comp, &[], &VarOverrides::default())
         .unwrap();
@@ -159,6 +160,7 @@ fn over_and_under_determined_models_name_the_offenders() {
                 .collect(),
             equations: eqs.iter().map(|s| s.to_string()).collect(),
             initial_equations: vec![],
+            functions: vec![],
         };
         f.add_instance("m", &comp, &[], &VarOverrides::default())
             .unwrap();

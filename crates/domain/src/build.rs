@@ -845,6 +845,11 @@ impl Resolver for Builder<'_> {
             return Some(r);
         }
         let f = self.functions.iter().find(|(n, _)| n == name)?.1.clone();
+        // Checked here so the message names the function as the equation calls it (the
+        // function's own name may be qualified, e.g. by its file).
+        if args.len() != f.arity() {
+            return Some(Err(t2t_expr::arity_message(name, f.arity(), args.len())));
+        }
         let mut v = Vec::with_capacity(args.len());
         for a in args {
             match parse::lower(arena, a, self) {

@@ -1,5 +1,9 @@
 //! Components written as text: the user-defined types of RON netlists.
 
+use std::sync::Arc;
+
+use t2t_expr::ExternalFunction;
+
 use crate::build::{BuildError, Builder, Component, VarAttrs};
 use crate::decl::ComponentDecl;
 
@@ -14,6 +18,8 @@ pub struct TextComponent {
     pub equations: Vec<String>,
     /// Initial equations as text; tags continue after the equations.
     pub initial_equations: Vec<String>,
+    /// Functions the equations may call, by name (the RON file's `functions:`).
+    pub functions: Vec<(String, Arc<dyn ExternalFunction>)>,
 }
 
 impl Component for TextComponent {
@@ -22,6 +28,9 @@ impl Component for TextComponent {
     }
 
     fn build(&self, b: &mut Builder<'_>) -> Result<(), BuildError> {
+        for (name, f) in &self.functions {
+            b.function(name, f.clone());
+        }
         for (name, attrs) in &self.variables {
             b.var(name, attrs.clone());
         }

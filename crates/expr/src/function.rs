@@ -26,12 +26,12 @@ use crate::program::{EvalContext, Program, RelationTable, Slot, Workspace};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FunctionError {
     /// The body or a named intermediate does not parse or names something unknown. `part` is
-    /// `"body"` or the intermediate's name; the span is within that text.
+    /// `"output"` (the body) or the intermediate's name; the span is within that text.
     #[error("function `{function}`, {part}: {error}")]
     Parse {
         /// The function's name.
         function: String,
-        /// Which text failed: `"body"` or the name of an intermediate.
+        /// Which text failed: `"output"` (the body) or the name of an intermediate.
         part: String,
         /// The parse error with its span in that text.
         error: ParseError,
@@ -82,10 +82,12 @@ impl std::fmt::Debug for ExprFunction {
     }
 }
 
-/// Names of a function definition: arguments are symbols `0..n`, intermediates their expressions.
+/// Names of a function definition: arguments are symbols `0..n`, intermediates their expressions,
+/// and the functions it may call.
 struct Scope<'a> {
     args: &'a [String],
     lets: Vec<(&'a str, ExprId)>,
+    functions: &'a [(&'a str, Arc<dyn ExternalFunction>)],
 }
 
 impl Resolver for Scope<'_> {
@@ -110,6 +112,31 @@ impl Resolver for Scope<'_> {
     fn der(&mut self, _arena: &mut Arena, _s: SymId) -> Result<ExprId, String> {
         Err("der() is not allowed in a function body (a function has no time)".into())
     }
+
+    fn call(
+        &mut self,
+        arena: &mut Arena,
+        name: &str,
+        args: &[parse::Ast],
+    ) -> Option<Result<ExprId, String>> {
+        let f = self.functions.iter().find(|(n, _)| *n == name)?.1.clone();
+        if args.len() != f.arity() {
+            return Some(Err(arity_message(name, f.arity(), args.len())));
+        }
+        let mut v = Vec::with_capacity(args.len());
+        for a in args {
+            match parse::lower(arena, a, self) {
+                Ok(e) => v.push(e),
+                Err(e) => return Some(Err(e.message)),
+            }
+        }
+        Some(arena.call(f, &v))
+    }
+}
+
+/// The message for a call of function `name` (as the caller wrote it) with `got` arguments.
+pub fn arity_message(name: &str, arity: usize, got: usize) -> String {
+    format!("function `{name}` takes {arity} argument(s), got {got}")
 }
 
 thread_local! {
@@ -135,6 +162,21 @@ impl ExprFunction {
         lets: &[(&str, &str)],
         body: &str,
     ) -> Result<Self, FunctionError> {
+        Self::with_functions(name, args, lets, body, &[])
+    }
+
+    /// [`ExprFunction::new`] whose texts may also call `functions` by their names (for example
+    /// functions defined earlier in the same file).
+    ///
+    /// # Errors
+    /// As [`ExprFunction::new`]; a wrong number of arguments in a call is a parse error.
+    pub fn with_functions(
+        name: &str,
+        args: &[&str],
+        lets: &[(&str, &str)],
+        body: &str,
+        functions: &[(&str, Arc<dyn ExternalFunction>)],
+    ) -> Result<Self, FunctionError> {
         let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
         for (i, a) in args.iter().enumerate() {
             let later_lets = lets.iter().map(|(n, _)| *n);
@@ -149,6 +191,7 @@ impl ExprFunction {
         let mut scope = Scope {
             args: &args,
             lets: Vec::with_capacity(lets.len()),
+            functions,
         };
         let parse_err = |part: &str, error: ParseError| FunctionError::Parse {
             function: name.into(),
@@ -167,8 +210,9 @@ impl ExprFunction {
                 parse::lower(&mut arena, &ast, &mut scope).map_err(|e| parse_err(let_name, e))?;
             scope.lets.push((let_name, e));
         }
-        let ast = parse::parse_expr(body).map_err(|e| parse_err("body", e))?;
-        let body = parse::lower(&mut arena, &ast, &mut scope).map_err(|e| parse_err("body", e))?;
+        let ast = parse::parse_expr(body).map_err(|e| parse_err("output", e))?;
+        let body =
+            parse::lower(&mut arena, &ast, &mut scope).map_err(|e| parse_err("output", e))?;
         Self::from_expr(name.to_string(), args, arena, body)
     }
 
@@ -367,9 +411,28 @@ mod tests {
     }
 
     #[test]
+    fn a_body_calls_another_function_by_name() {
+        let sq: Arc<dyn ExternalFunction> =
+            Arc::new(ExprFunction::new("t.sq", &["x"], &[], "x*x").unwrap());
+        let f = ExprFunction::with_functions(
+            "t.f",
+            &["a", "b"],
+            &[],
+            "sq(a) + sq(b)",
+            &[("sq", sq.clone())],
+        )
+        .unwrap();
+        assert_eq!(f.eval(&[3.0, 4.0]), 25.0);
+        assert_eq!(f.partial(1).unwrap().eval(&[3.0, 4.0]), 8.0);
+        let e = ExprFunction::with_functions("t.g", &["a"], &[], "sq(a, a)", &[("sq", sq)])
+            .unwrap_err();
+        assert!(e.to_string().contains("takes 1 argument"), "{e}");
+    }
+
+    #[test]
     fn definition_errors_are_reported() {
         let e = ExprFunction::new("t.f", &["x"], &[], "x + yy").unwrap_err();
-        assert!(matches!(&e, FunctionError::Parse { part, .. } if part == "body"));
+        assert!(matches!(&e, FunctionError::Parse { part, .. } if part == "output"));
         assert!(e.to_string().contains("unknown name `yy`"), "{e}");
         let e = ExprFunction::new("t.f", &["x", "x"], &[], "x").unwrap_err();
         assert!(matches!(e, FunctionError::Duplicate { .. }));

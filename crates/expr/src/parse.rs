@@ -636,6 +636,12 @@ pub fn lower(arena: &mut Arena, ast: &Ast, res: &mut dyn Resolver) -> Result<Exp
     })
 }
 
+/// Whether `name` is a built-in function of the equation syntax (user functions may not take
+/// these names).
+pub fn is_builtin_function(name: &str) -> bool {
+    BUILTINS.contains(&name) || name == "inStream"
+}
+
 const BUILTINS: &[&str] = &[
     "der",
     "exp",

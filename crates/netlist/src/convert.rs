@@ -20,6 +20,7 @@ pub const MODEL_FIELDS: &[&str] = &[
     "connections",
     "ports",
     "types",
+    "functions",
     "initial_equations",
     "steady_state",
     "experiment",
@@ -43,6 +44,8 @@ pub const TYPE_FIELDS: &[&str] = &[
     "equations",
     "initial_equations",
 ];
+/// Fields of a function (`functions:` entry).
+pub const FUNCTION_FIELDS: &[&str] = &["doc", "inputs", "intermediates", "output"];
 /// Fields of a user-type port.
 pub const PORT_FIELDS: &[&str] = &["domain", "medium", "doc"];
 /// Fields of a user-type parameter.
@@ -622,6 +625,14 @@ impl<'a> Ctx<'a> {
                         }
                     }
                 }
+                "functions" => {
+                    for (k, fv) in self.map(val, "`functions`", "functions") {
+                        self.check_ident(&k, "function", &format!("functions.{}", k.value));
+                        if let Some(f) = self.function(k, fv) {
+                            m.functions.push(f);
+                        }
+                    }
+                }
                 "initial_equations" => {
                     m.initial_equations =
                         self.equations(val, "`initial_equations`", "initial_equations")
@@ -841,6 +852,82 @@ impl<'a> Ctx<'a> {
         }
         c.name = name;
         Some(c)
+    }
+
+    fn function(&mut self, name: Name, v: &SVal) -> Option<FunctionDef> {
+        let fp = format!("functions.{}", name.value);
+        let what = format!("function `{}`", name.value);
+        let fields = self.fields(v, &what, &fp, FUNCTION_FIELDS, None)?;
+        let mut f = FunctionDef {
+            name,
+            span: v.span,
+            doc: None,
+            inputs: Vec::new(),
+            intermediates: Vec::new(),
+            output: None,
+        };
+        for fld in &fields {
+            let Some(val) = unwrap_option(&fld.value) else {
+                continue;
+            };
+            match fld.name {
+                "doc" => f.doc = self.doc(val, &fp),
+                "inputs" => {
+                    for iv in self.list(val, &format!("`inputs` of {what}"), &fp) {
+                        if let Some(s) = self.string(iv, "an input name", &fp) {
+                            self.check_ident(&s, "input", &fp);
+                            f.inputs.push(s);
+                        }
+                    }
+                }
+                "intermediates" => {
+                    for (k, ev) in self.map(val, &format!("`intermediates` of {what}"), &fp) {
+                        let p = join(&fp, &k.value);
+                        self.check_ident(&k, "intermediate", &p);
+                        if let Some(s) = self.string(ev, "an expression", &p) {
+                            f.intermediates.push((k, s));
+                        }
+                    }
+                }
+                "output" => f.output = self.string(val, "an expression", &fp),
+                _ => {}
+            }
+        }
+        if f.output.is_none() {
+            self.emit(
+                codes::MISSING_FIELD,
+                format!("{what} has no `output`"),
+                f.name.span,
+                "missing `output`",
+                &fp,
+            )
+            .hint = Some("add `output: \"<expression of the inputs>\"`".into());
+        }
+        // One namespace for inputs and intermediates: a repeated name would shadow silently.
+        let mut seen: Vec<(&str, Span)> = Vec::new();
+        let mut dups = Vec::new();
+        let names = f
+            .inputs
+            .iter()
+            .chain(f.intermediates.iter().map(|(n, _)| n));
+        for n in names {
+            match seen.iter().find(|(x, _)| *x == n.value) {
+                Some(&(_, first)) => dups.push((n.clone(), first)),
+                None => seen.push((&n.value, n.span)),
+            }
+        }
+        for (n, first) in dups {
+            self.emit(
+                codes::DUPLICATE_DECL,
+                format!("`{}` is declared twice in {what}", n.value),
+                n.span,
+                "declared again here",
+                &fp,
+            )
+            .labels
+            .push((first, "first declared here".to_string()));
+        }
+        Some(f)
     }
 
     fn user_type(&mut self, name: Name, v: &SVal) -> Option<UserType> {

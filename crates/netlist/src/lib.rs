@@ -34,8 +34,8 @@ mod span;
 mod syntax;
 
 pub use convert::{
-    is_identifier, parse_path, top_level_equals, COMPONENT_FIELDS, EXPERIMENT_FIELDS, MODEL_FIELDS,
-    PARAM_FIELDS, PORT_FIELDS, TYPE_FIELDS, VAR_FIELDS,
+    is_identifier, parse_path, top_level_equals, COMPONENT_FIELDS, EXPERIMENT_FIELDS,
+    FUNCTION_FIELDS, MODEL_FIELDS, PARAM_FIELDS, PORT_FIELDS, TYPE_FIELDS, VAR_FIELDS,
 };
 pub use diag::{
     codes, did_you_mean, did_you_mean_hint, edit_distance, has_errors, render_all, Code,

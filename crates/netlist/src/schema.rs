@@ -331,6 +331,25 @@ pub struct UserType {
     pub initial_equations: Vec<Equation>,
 }
 
+/// A function written as expressions (`functions:` entry): a pure function of its inputs that
+/// user-defined types of the same file call by name. Defined once, however many instances call it
+/// (see `t2t_expr::ExprFunction`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FunctionDef {
+    /// Function name (called as `name(...)` in equations).
+    pub name: Name,
+    /// Span of the `(...)` struct.
+    pub span: Span,
+    /// Optional documentation.
+    pub doc: Option<Spanned<String>>,
+    /// Input (argument) names, in call order.
+    pub inputs: Vec<Name>,
+    /// Named intermediate expressions, in order; each may use the inputs and earlier ones.
+    pub intermediates: Vec<(Name, Spanned<String>)>,
+    /// The value (an expression text); `None` if missing (reported).
+    pub output: Option<Spanned<String>>,
+}
+
 /// Simulation settings (`experiment:`).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Experiment {
@@ -373,6 +392,8 @@ pub struct ModelFile {
     pub ports: Vec<PortAlias>,
     /// User-defined types.
     pub types: Vec<UserType>,
+    /// Functions written as expressions.
+    pub functions: Vec<FunctionDef>,
     /// Extra initial equations on netlist paths.
     pub initial_equations: Vec<Equation>,
     /// Paths initialized in steady state (`""` or `"*"` = whole model).
@@ -394,6 +415,7 @@ impl ModelFile {
             connections: Vec::new(),
             ports: Vec::new(),
             types: Vec::new(),
+            functions: Vec::new(),
             initial_equations: Vec::new(),
             steady_state: Vec::new(),
             experiment: None,
