@@ -346,7 +346,7 @@ fn mass(s: &mut String, name: &str, i: usize) {
 }
 
 /// Peak resident set size of this process in MiB (`VmHWM` of /proc/self/status).
-fn peak_mib() -> f64 {
+pub(crate) fn peak_mib() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
@@ -361,7 +361,7 @@ fn peak_mib() -> f64 {
 /// in USER_HZ = 100 ticks per second as the Linux ABI fixes it). Unlike wall time it does not grow
 /// when other processes share the cores; unlike the main thread's schedstat it also counts the
 /// compiler's worker threads.
-fn cpu_s() -> f64 {
+pub(crate) fn cpu_s() -> f64 {
     std::fs::read_to_string("/proc/self/stat")
         .ok()
         .and_then(|s| {

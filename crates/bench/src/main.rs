@@ -5,10 +5,13 @@
 //!   tolerances and Jacobians (see `docs/performance.md`).
 //! - `compile`: compile time and peak memory of generated models with 1e3..1e5 nodes
 //!   (see `docs/performance.md`).
+//! - `flat`: the flat model of a generated model or RON file as text, to check that a change to
+//!   instantiation leaves it byte-identical (`--time`: instantiation alone).
 //! - `library`: load + compile + 2 h simulation of a 10-exchanger PAO/fuel thermo-fluid network
 //!   (see `docs/performance.md`).
 
 mod compile;
+mod flat;
 mod library;
 mod solver;
 
@@ -30,6 +33,8 @@ enum Command {
     /// Compile time and peak memory of large generated models (thermal chains and grids, gas
     /// plenum chains).
     Compile(compile::CompileArgs),
+    /// The flat model of generated models or RON files, as text (or `--time` instantiation).
+    Flat(flat::FlatArgs),
     /// Thermo-fluid library network: 10-exchanger PAO/fuel TMS, 2 h simulated.
     Library(library::LibraryArgs),
 }
@@ -39,6 +44,7 @@ fn main() {
     let result = match cli.command {
         Command::Solver(args) => solver::run(&args),
         Command::Compile(args) => compile::run(&args),
+        Command::Flat(args) => flat::run(&args),
         Command::Library(args) => library::run(&args),
     };
     if let Err(e) = result {
