@@ -111,6 +111,9 @@ fn dump(name: &str, net: &t2t_netlist::Netlist, reg: &t2t_domain::Registry) -> S
             show(e.residual)
         );
     }
+    for c in &m.connection_aliases {
+        let _ = writeln!(out, "calias {c:?} | {}", m.connection_text(c.text));
+    }
     for p in &m.ports {
         let _ = writeln!(out, "port {p:?}");
     }
@@ -157,6 +160,13 @@ mod tests {
             assert_eq!(dumps[0], dumps[1], "{model}");
             assert!(dumps[0].contains("\ncompiled "), "{model}: {}", dumps[0]);
             assert!(dumps[0].lines().filter(|l| l.starts_with("eq ")).count() > n);
+            assert!(
+                dumps[0]
+                    .lines()
+                    .filter(|l| l.starts_with("calias "))
+                    .count()
+                    > n
+            );
         }
     }
 }

@@ -15,7 +15,7 @@
 use t2t_expr::{ExprId, Node, SymId};
 
 use crate::error::{CompileError, EqRef};
-use crate::flat::{FlatModel, Role};
+use crate::flat::{ConnectionAlias, FlatModel, Role};
 
 /// The result of alias elimination.
 #[derive(Clone, Debug, Default)]
@@ -247,6 +247,9 @@ struct Round {
     bindings: Vec<(SymId, ExprId)>,
     /// Whether each residual position was consumed as an alias or constant binding.
     removed: Vec<bool>,
+    /// The connection aliases not consumed (redundant or conflicting), ascending: they become
+    /// ordinary equations.
+    rejected: Vec<usize>,
     n_aliases: usize,
     n_constants: usize,
 }
@@ -262,20 +265,44 @@ fn round(
     ctx: &mut Ctx,
     residuals: &[ExprId],
     examine: &[usize],
+    connection_aliases: &[ConnectionAlias],
 ) -> Result<Round, CompileError> {
     let n = m.syms.len();
     let mut uf = SignedUnionFind::new(n);
     let mut bound: Vec<Option<ExprId>> = vec![None; n];
     let mut has_der: Vec<bool> = m.syms.iter().map(|s| s.der.is_some()).collect();
     let mut removed = vec![false; residuals.len()];
+    let mut used = vec![false; connection_aliases.len()];
     // Symbols made non-roots, and symbols ever bound, in the order it happened.
     let mut children: Vec<usize> = Vec::new();
     let mut ever_bound: Vec<usize> = Vec::new();
     let mut n_aliases = 0;
     let mut n_constants = 0;
-    for &i in examine {
-        let r = residuals[i];
-        match pattern(m, &mut ctx.known, r) {
+    // The residuals, then the connection aliases (which come after every equation), as patterns;
+    // `None` for a connection alias that is not to be examined.
+    let zero = m.arena.zero();
+    let patterns = examine
+        .iter()
+        .map(|&i| (Some(i), None))
+        .chain((0..connection_aliases.len()).map(|k| (None, Some(k))));
+    for (at, conn) in patterns {
+        let p = match (at, conn) {
+            (Some(i), _) => pattern(m, &mut ctx.known, residuals[i]),
+            (None, Some(k)) => {
+                let c = &connection_aliases[k];
+                Some(match c.b {
+                    Some(b) => Pattern::Pair(c.a, if c.negate { -1.0 } else { 1.0 }, b),
+                    None => Pattern::Const(c.a, zero),
+                })
+            }
+            (None, None) => None,
+        };
+        let consume = |removed: &mut Vec<bool>, used: &mut Vec<bool>| match (at, conn) {
+            (Some(i), _) => removed[i] = true,
+            (None, Some(k)) => used[k] = true,
+            (None, None) => {}
+        };
+        match p {
             Some(Pattern::Pair(a, s, b)) => {
                 let (ra, sa) = uf.find(a.0 as usize);
                 let (rb, sb) = uf.find(b.0 as usize);
@@ -303,7 +330,7 @@ fn round(
                 }
                 has_der[parent] |= has_der[child];
                 n_aliases += 1;
-                removed[i] = true;
+                consume(&mut removed, &mut used);
             }
             Some(Pattern::Const(a, c)) => {
                 let (ra, sa) = uf.find(a.0 as usize);
@@ -313,7 +340,7 @@ fn round(
                 bound[ra] = Some(if sa > 0.0 { c } else { m.arena.neg(c) });
                 ever_bound.push(ra);
                 n_constants += 1;
-                removed[i] = true;
+                consume(&mut removed, &mut used);
             }
             None => {}
         }
@@ -422,20 +449,24 @@ fn round(
     Ok(Round {
         bindings,
         removed,
+        rejected: (0..connection_aliases.len())
+            .filter(|&k| !used[k])
+            .collect(),
         n_aliases,
         n_constants,
     })
 }
 
-/// Runs one round of alias elimination on `m` (adding derivative symbols where merged classes
-/// need them). [`eliminate_all`] runs rounds to the fixed point.
+/// Runs one round of alias elimination on `residuals` (adding derivative symbols where merged
+/// classes need them); [`FlatModel::connection_aliases`] are not looked at. [`eliminate_all`]
+/// runs rounds to the fixed point.
 ///
 /// # Errors
 /// When aliased variables carry conflicting fixed start values.
 pub fn eliminate(m: &mut FlatModel, residuals: &[ExprId]) -> Result<Aliases, CompileError> {
     let mut ctx = Ctx::new(m);
     let all: Vec<usize> = (0..residuals.len()).collect();
-    let r = round(m, &mut ctx, residuals, &all)?;
+    let r = round(m, &mut ctx, residuals, &all, &[])?;
     let mut replacement = vec![None; m.syms.len()];
     for (s, e) in r.bindings {
         replacement[s.0 as usize] = Some(e);
@@ -472,6 +503,12 @@ pub struct Eliminated {
 /// round: a residual rejected by the union-find always contains an eliminated symbol), and no
 /// substitution runs after a round that eliminated nothing.
 ///
+/// The connection aliases of `m` ([`FlatModel::connection_aliases`], taken out of it) are
+/// examined in the first round after the residuals, where the connection equations they stand
+/// for would come; those it rejects (a redundant or conflicting connection) are written out as
+/// equations of `m` then, and take part in the later rounds and the structural analysis like
+/// any equation.
+///
 /// # Errors
 /// When aliased variables carry conflicting fixed start values.
 pub fn eliminate_all(
@@ -485,8 +522,23 @@ pub fn eliminate_all(
     let mut replacement: Vec<Option<ExprId>> = vec![None; m.syms.len()];
     let mut eliminated: Vec<usize> = Vec::new();
     let (mut n_aliases, mut n_constants) = (0, 0);
-    for _ in 0..max_rounds {
-        let r = round(m, &mut ctx, &residuals, &examine)?;
+    let connection_aliases = std::mem::take(&mut m.connection_aliases);
+    for round_no in 0..max_rounds {
+        let conn: &[ConnectionAlias] = if round_no == 0 {
+            &connection_aliases
+        } else {
+            &[]
+        };
+        let mut r = round(m, &mut ctx, &residuals, &examine, conn)?;
+        // Connection aliases the first round rejected become equations, at the end of the list
+        // where the connection equations were (the equations of `m` and `kept` stay aligned).
+        for &k in &r.rejected {
+            let eq = m.connection_equation(&conn[k]);
+            kept.push(m.equations.len());
+            residuals.push(eq.residual);
+            r.removed.push(false);
+            m.equations.push(eq);
+        }
         n_aliases += r.n_aliases;
         n_constants += r.n_constants;
         if r.n_aliases + r.n_constants == 0 {
@@ -632,6 +684,103 @@ mod tests {
             n_aliases,
             n_constants,
         }
+    }
+
+    #[test]
+    fn connection_aliases_eliminate_like_the_equations_they_stand_for() {
+        use crate::flat::{ConnectionText, PortInfo};
+        use t2t_domain::Domain;
+        // Ports x.port and y.port (heat: T, Q_flow), the masses' temperatures x.T, y.T, and the
+        // connection x.port -- y.port given twice: the second copy is redundant, so it must come
+        // back as an equation (which structural analysis then reports).
+        let build = |written_out: bool| {
+            let mut m = FlatModel::default();
+            let [xt, xq, yt, yq, tx, ty] = [
+                "x.port.T",
+                "x.port.Q_flow",
+                "y.port.T",
+                "y.port.Q_flow",
+                "x.T",
+                "y.T",
+            ]
+            .map(|n| var(&mut m, n));
+            let sym = |m: &FlatModel, e: ExprId| m.arena.as_sym(e).unwrap();
+            for (path, t, q) in [("x.port", xt, xq), ("y.port", yt, yq)] {
+                m.ports.push(PortInfo {
+                    path: path.into(),
+                    domain: Domain::Heat,
+                    medium: None,
+                    vars: vec![sym(&m, t), sym(&m, q)],
+                    in_stream: vec![],
+                });
+            }
+            let mut res = vec![m.arena.sub(xt, tx), m.arena.sub(yt, ty)];
+            let across = ConnectionAlias {
+                a: sym(&m, xt),
+                b: Some(sym(&m, yt)),
+                negate: false,
+                text: ConnectionText::Across {
+                    pa: 0,
+                    pb: 1,
+                    var: 0,
+                },
+            };
+            let flow = ConnectionAlias {
+                a: sym(&m, xq),
+                b: Some(sym(&m, yq)),
+                negate: true,
+                text: ConnectionText::Flow {
+                    pa: 0,
+                    pb: 1,
+                    var: 1,
+                },
+            };
+            let aliases = [across, flow, across];
+            for e in &res {
+                let origin = t2t_domain::EqOrigin {
+                    component: "".into(),
+                    text: m.show(*e).into(),
+                    tag: None,
+                };
+                m.equations.push(crate::flat::FlatEquation {
+                    residual: *e,
+                    origin,
+                });
+            }
+            if written_out {
+                for c in &aliases {
+                    let eq = m.connection_equation(c);
+                    res.push(eq.residual);
+                    m.equations.push(eq);
+                }
+            } else {
+                m.connection_aliases = aliases.to_vec();
+            }
+            (m, res)
+        };
+        let (mut m1, r1) = build(false);
+        let (mut m2, r2) = build(true);
+        let got = eliminate_all(&mut m1, r1, 8).unwrap();
+        let want = eliminate_all(&mut m2, r2, 8).unwrap();
+        assert!(m1.connection_aliases.is_empty());
+        let texts = |m: &FlatModel, kept: &[usize]| {
+            kept.iter()
+                .map(|&k| m.equations[k].origin.text.to_string())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(texts(&m1, &got.kept), texts(&m2, &want.kept));
+        assert_eq!(texts(&m1, &got.kept), ["x.port.T = y.port.T"]);
+        let show = |m: &FlatModel, e: &[ExprId]| e.iter().map(|&e| m.show(e)).collect::<Vec<_>>();
+        assert_eq!(show(&m1, &got.residuals), show(&m2, &want.residuals));
+        let repl = |m: &FlatModel, r: &[Option<ExprId>]| {
+            r.iter().map(|e| e.map(|e| m.show(e))).collect::<Vec<_>>()
+        };
+        assert_eq!(repl(&m1, &got.replacement), repl(&m2, &want.replacement));
+        assert_eq!(
+            (got.n_aliases, got.n_constants),
+            (want.n_aliases, want.n_constants)
+        );
+        assert_eq!(got.n_aliases, 4);
     }
 
     #[test]

@@ -21,7 +21,7 @@ use t2t_domain::{Domain, EqOrigin, VarKind};
 use t2t_expr::{did_you_mean, ExprId, SymId};
 
 use crate::error::CompileError;
-use crate::flat::{FlatEquation, FlatModel, SymExprs};
+use crate::flat::{ConnectionAlias, ConnectionText, FlatEquation, FlatModel, SymExprs};
 
 /// The mass flow (kg/s) below which stream mixing regularizes: small against any flow of
 /// interest, large against round-off.
@@ -152,6 +152,13 @@ impl Out<'_> {
         self.text.push_str(var);
     }
 
+    /// Adds the alias `a = b` (`a = -b` if `negate`), or `a = 0` when `b` is `None`.
+    fn alias(&mut self, a: SymId, b: Option<SymId>, negate: bool, text: ConnectionText) {
+        self.m
+            .connection_aliases
+            .push(ConnectionAlias { a, b, negate, text });
+    }
+
     /// Adds `residual = 0` with the text built in `self.text`.
     fn push(&mut self, residual: ExprId) {
         self.m.equations.push(FlatEquation {
@@ -176,24 +183,21 @@ fn unconnected(o: &mut Out<'_>, i: usize, errors: &mut Vec<CompileError>) {
     for (k, v) in domain.variables().iter().enumerate() {
         match v.kind {
             VarKind::Flow => {
-                let e = o.sym(o.m.ports[i].vars[k]);
-                o.text.clear();
-                o.name(i, v.name);
-                o.text.push_str(" = 0 (unconnected)");
-                o.push(e);
+                let a = o.m.ports[i].vars[k];
+                let text = ConnectionText::UnconnectedFlow {
+                    port: i as u32,
+                    var: k as u8,
+                };
+                o.alias(a, None, false, text);
             }
             VarKind::Stream => {
                 if let Some(is) = o.m.ports[i].in_stream[k] {
-                    let a = o.sym(is);
-                    let b = o.sym(o.m.ports[i].vars[k]);
-                    let r = o.m.arena.sub(a, b);
-                    o.text.clear();
-                    o.text.push_str("inStream(");
-                    o.name(i, v.name);
-                    o.text.push_str(") = ");
-                    o.name(i, v.name);
-                    o.text.push_str(" (unconnected)");
-                    o.push(r);
+                    let b = o.m.ports[i].vars[k];
+                    let text = ConnectionText::UnconnectedStream {
+                        port: i as u32,
+                        var: k as u8,
+                    };
+                    o.alias(is, Some(b), false, text);
                 }
             }
             VarKind::Across | VarKind::Signal => {}
@@ -221,14 +225,12 @@ fn connection_set(o: &mut Out<'_>, g: &[usize], errors: &mut Vec<CompileError>) 
             1 => {
                 let out = outputs[0];
                 for &i in &inputs {
-                    let a = o.sym(o.m.ports[i].vars[0]);
-                    let b = o.sym(o.m.ports[out].vars[0]);
-                    let r = o.m.arena.sub(a, b);
-                    o.text.clear();
-                    o.name(i, "u");
-                    o.text.push_str(" = ");
-                    o.name(out, "u");
-                    o.push(r);
+                    let (a, b) = (o.m.ports[i].vars[0], o.m.ports[out].vars[0]);
+                    let text = ConnectionText::Signal {
+                        input: i as u32,
+                        output: out as u32,
+                    };
+                    o.alias(a, Some(b), false, text);
                 }
             }
             _ => errors.push(CompileError::MultipleDrivers {
@@ -247,15 +249,23 @@ fn connection_set(o: &mut Out<'_>, g: &[usize], errors: &mut Vec<CompileError>) 
         match v.kind {
             VarKind::Across => {
                 for &i in &g[1..] {
-                    let a = o.sym(o.m.ports[g[0]].vars[k]);
-                    let b = o.sym(o.m.ports[i].vars[k]);
-                    let r = o.m.arena.sub(a, b);
-                    o.text.clear();
-                    o.name(g[0], v.name);
-                    o.text.push_str(" = ");
-                    o.name(i, v.name);
-                    o.push(r);
+                    let (a, b) = (o.m.ports[g[0]].vars[k], o.m.ports[i].vars[k]);
+                    let text = ConnectionText::Across {
+                        pa: g[0] as u32,
+                        pb: i as u32,
+                        var: k as u8,
+                    };
+                    o.alias(a, Some(b), false, text);
                 }
+            }
+            VarKind::Flow if g.len() == 2 => {
+                let (a, b) = (o.m.ports[g[0]].vars[k], o.m.ports[g[1]].vars[k]);
+                let text = ConnectionText::Flow {
+                    pa: g[0] as u32,
+                    pb: g[1] as u32,
+                    var: k as u8,
+                };
+                o.alias(a, Some(b), true, text);
             }
             VarKind::Flow => {
                 let mut terms: Vec<ExprId> = Vec::with_capacity(g.len());
@@ -279,9 +289,16 @@ fn connection_set(o: &mut Out<'_>, g: &[usize], errors: &mut Vec<CompileError>) 
                         continue;
                     };
                     let others: Vec<usize> = g.iter().copied().filter(|&j| j != i).collect();
-                    let mix = if others.len() == 1 {
-                        o.sym(o.m.ports[others[0]].vars[k])
-                    } else {
+                    if others.len() == 1 {
+                        let b = o.m.ports[others[0]].vars[k];
+                        let text = ConnectionText::InStream {
+                            port: i as u32,
+                            var: k as u8,
+                        };
+                        o.alias(is, Some(b), false, text);
+                        continue;
+                    }
+                    let mix = {
                         let fk = flow_k.unwrap_or(0);
                         let mut num = Vec::new();
                         let mut den = Vec::new();

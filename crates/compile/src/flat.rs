@@ -96,6 +96,78 @@ pub struct FlatModel {
     pub instances: Vec<InstanceInfo>,
     /// Connection sets as given, by port index (see [`Connections`]).
     pub connections: Connections,
+    /// Connection equations that are aliases or zeros, in the order they were generated (after
+    /// every equation in [`FlatModel::equations`]); alias elimination consumes them.
+    pub connection_aliases: Vec<ConnectionAlias>,
+}
+
+/// A connection equation that is an alias, `a = b` or `a = -b`, or a zero, `a = 0`, kept as data
+/// instead of as an expression with a text: alias elimination consumes nearly every one of them
+/// directly (a 1e5-component model has about a million), and only one it rejects (a redundant
+/// or conflicting connection) becomes an equation, with the same residual and text as if it had
+/// been written out (see [`FlatModel::connection_equation`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ConnectionAlias {
+    /// The left-hand variable.
+    pub a: SymId,
+    /// The right-hand variable; `None` for `a = 0`.
+    pub b: Option<SymId>,
+    /// `a = -b` (a two-port flow balance `a + b = 0`) instead of `a = b`.
+    pub negate: bool,
+    /// What the equation says, for its text.
+    pub text: ConnectionText,
+}
+
+/// The text of a [`ConnectionAlias`], by ports (indices into [`FlatModel::ports`]) and the index
+/// of the port variable in its domain's [`Domain::variables`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConnectionText {
+    /// `pa.v = pb.v`
+    Across {
+        /// First port of the set.
+        pa: u32,
+        /// The other port.
+        pb: u32,
+        /// Variable index.
+        var: u8,
+    },
+    /// `pa.v + pb.v = 0`
+    Flow {
+        /// First port of the set.
+        pa: u32,
+        /// The other port.
+        pb: u32,
+        /// Variable index.
+        var: u8,
+    },
+    /// `inStream(port.v) = mix of the other ports` (one other port: its outflow value)
+    InStream {
+        /// The port.
+        port: u32,
+        /// Variable index.
+        var: u8,
+    },
+    /// `port.v = 0 (unconnected)`
+    UnconnectedFlow {
+        /// The port.
+        port: u32,
+        /// Variable index.
+        var: u8,
+    },
+    /// `inStream(port.v) = port.v (unconnected)`
+    UnconnectedStream {
+        /// The port.
+        port: u32,
+        /// Variable index.
+        var: u8,
+    },
+    /// `input.u = output.u`
+    Signal {
+        /// The input port.
+        input: u32,
+        /// The output port.
+        output: u32,
+    },
 }
 
 /// Connection sets: which ports each set joins, in the order given, stored as one list of
@@ -249,6 +321,66 @@ impl FlatModel {
         let d = self.add_sym(name, Role::Derivative { of: s }, attrs);
         self.syms[s.0 as usize].der = Some(d);
         d
+    }
+
+    /// The text of a connection equation, as written for diagnostics.
+    pub fn connection_text(&self, t: ConnectionText) -> String {
+        let var = |p: u32, k: u8| {
+            let port = &self.ports[p as usize];
+            let name = port
+                .domain
+                .variables()
+                .get(k as usize)
+                .map_or("?", |v| v.name);
+            format!("{}.{name}", port.path)
+        };
+        match t {
+            ConnectionText::Across { pa, pb, var: k } => format!("{} = {}", var(pa, k), var(pb, k)),
+            ConnectionText::Flow { pa, pb, var: k } => {
+                format!("{} + {} = 0", var(pa, k), var(pb, k))
+            }
+            ConnectionText::InStream { port, var: k } => {
+                format!("inStream({}) = mix of the other ports", var(port, k))
+            }
+            ConnectionText::UnconnectedFlow { port, var: k } => {
+                format!("{} = 0 (unconnected)", var(port, k))
+            }
+            ConnectionText::UnconnectedStream { port, var: k } => {
+                let v = var(port, k);
+                format!("inStream({v}) = {v} (unconnected)")
+            }
+            ConnectionText::Signal { input, output } => {
+                format!(
+                    "{}.u = {}.u",
+                    self.ports[input as usize].path, self.ports[output as usize].path
+                )
+            }
+        }
+    }
+
+    /// `c` written out as an equation: the residual (`a - b`, `a + b` or `a`) and origin that the
+    /// connection would have had as an ordinary equation.
+    pub fn connection_equation(&mut self, c: &ConnectionAlias) -> FlatEquation {
+        let a = self.arena.sym(c.a);
+        let residual = match c.b {
+            None => a,
+            Some(b) => {
+                let b = self.arena.sym(b);
+                if c.negate {
+                    self.arena.sum(vec![a, b])
+                } else {
+                    self.arena.sub(a, b)
+                }
+            }
+        };
+        FlatEquation {
+            residual,
+            origin: EqOrigin {
+                component: Arc::from(""),
+                text: self.connection_text(c.text).into(),
+                tag: None,
+            },
+        }
     }
 
     /// Printable name of a symbol.

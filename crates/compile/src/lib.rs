@@ -23,7 +23,10 @@ pub use analyze::{Access, Dae, DaeEquation};
 pub use codegen::{CompileStats, CompiledModel, Workspaces, BANK_P, BANK_Y, BANK_YP};
 pub use connect::MIXING_EPS;
 pub use error::{Anchor, CompileError, EqRef};
-pub use flat::{FlatEquation, FlatModel, Flattener, InstanceInfo, PortInfo, Role, SymInfo};
+pub use flat::{
+    ConnectionAlias, ConnectionText, FlatEquation, FlatModel, Flattener, InstanceInfo, PortInfo,
+    Role, SymInfo,
+};
 pub use instantiate::{instantiate, instantiate_with, ModelInfo, SpanIndex};
 
 use std::time::Instant;
@@ -39,7 +42,7 @@ use t2t_expr::SymId;
 pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileError>> {
     let mut stats = CompileStats {
         components: flat.instances.len(),
-        flat_equations: flat.equations.len(),
+        flat_equations: flat.equations.len() + flat.connection_aliases.len(),
         flat_variables: flat
             .syms
             .iter()
