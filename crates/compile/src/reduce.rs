@@ -12,7 +12,7 @@
 //! eliminated variable is reconstructed for output from its expression, exactly.
 
 use rustc_hash::FxHashMap;
-use t2t_expr::{ExprId, SymId};
+use t2t_expr::{Binary, ExprId, Node, SymId};
 use t2t_structure as st;
 
 use crate::analyze::{Access, Dae};
@@ -67,6 +67,23 @@ fn solve_linear(
     s: SymId,
     unknown: &dyn Fn(SymId) -> bool,
 ) -> Option<ExprId> {
+    // `s - e` or `e - s` with `e` free of `s` (most solved equations: `m_flow = f(...)`,
+    // `h = cp*T`): the solution is `e`, which is what the general formula below simplifies to,
+    // without differentiating the residual and substituting into it.
+    if let Node::Binary(Binary::Sub, a, b) = m.arena.node(residual) {
+        let e = match (m.arena.as_sym(a), m.arena.as_sym(b)) {
+            (Some(x), _) if x == s => Some(b),
+            (_, Some(y)) if y == s => Some(a),
+            _ => None,
+        };
+        if let Some(e) = e {
+            let mut used = Vec::new();
+            m.arena.symbols(e, &mut used);
+            if !used.contains(&s) {
+                return Some(e);
+            }
+        }
+    }
     let d = m.arena.diff(residual, s).ok()?;
     if m.arena.as_const(d) == Some(0.0) {
         return None;
