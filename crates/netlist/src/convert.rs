@@ -105,7 +105,7 @@ pub fn parse_path(s: &str) -> Result<Vec<PathSegment>, (usize, String)> {
         while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
             i += 1;
         }
-        let name = s[start..i].to_string();
+        let name_len = i - start;
         let mut indices = Vec::new();
         while i < b.len() && b[i] == b'[' {
             let ds = i + 1;
@@ -124,9 +124,9 @@ pub fn parse_path(s: &str) -> Result<Vec<PathSegment>, (usize, String)> {
             i = j + 1;
         }
         segs.push(PathSegment {
-            name,
             indices,
             range: start..i,
+            name_len,
         });
         if i == b.len() {
             return Ok(segs);
@@ -364,11 +364,6 @@ impl<'a> Ctx<'a> {
     }
 
     fn value(&mut self, v: &SVal, what: impl Txt, path: impl Txt) -> Option<Value> {
-        let raw = self
-            .src
-            .get(v.span.start..v.span.end)
-            .unwrap_or("")
-            .to_string();
         let kind = match &v.kind {
             SKind::Num(n) => ValueKind::Number(*n),
             SKind::Bool(b) => ValueKind::Bool(*b),
@@ -385,11 +380,7 @@ impl<'a> Ctx<'a> {
                 return None;
             }
         };
-        Some(Value {
-            kind,
-            span: v.span,
-            raw,
-        })
+        Some(Value { kind, span: v.span })
     }
 
     fn list<'v, 't>(&mut self, v: &'v SVal<'t>, what: impl Txt, path: impl Txt) -> &'v [SVal<'t>] {
@@ -1295,7 +1286,7 @@ impl<'a> Ctx<'a> {
                 }
                 distinct += 1;
                 unknown_head(self, pp, &p, true);
-                if pp.segments.len() == 1 && comp_set.contains(pp.segments[0].name.as_str()) {
+                if pp.segments.len() == 1 && pp.head().is_some_and(|h| comp_set.contains(h)) {
                     self.emit(
                         codes::BAD_PATH,
                         format!("path `{}` names a component, not a port", pp.text),

@@ -408,7 +408,7 @@ impl<'o> Loader<'o> {
                 if pp.segments.len() < 2 {
                     return;
                 }
-                let Some(&c) = by_name.get(pp.segments[0].name.as_str()) else {
+                let Some(&c) = pp.head().and_then(|h| by_name.get(h)) else {
                     return;
                 };
                 let Some(ComponentKind::File {
@@ -420,7 +420,7 @@ impl<'o> Loader<'o> {
                 let Some(sm) = self.files.get(sub.0) else {
                     return;
                 };
-                let port = &pp.segments[1].name;
+                let port = pp.segment_name(1).unwrap_or("");
                 if sm.port(port).is_some() {
                     return;
                 }

@@ -25,18 +25,22 @@ pub enum ValueKind {
     List(Vec<Value>),
 }
 
-/// A parameter / start value with its span and raw source text.
+/// A parameter / start value with its span (its raw source text is [`Value::raw`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Value {
     /// The literal.
     pub kind: ValueKind,
     /// Span of the literal in the file (quotes included for strings).
     pub span: Span,
-    /// Raw source text of the literal (e.g. `"\"R*C\""` or `1e-6`).
-    pub raw: String,
 }
 
 impl Value {
+    /// Raw source text of the literal (e.g. `"\"R*C\""` or `1e-6`), read from the source (not
+    /// kept per value: tables have thousands).
+    pub fn raw<'a>(&self, sources: &'a crate::SourceMap) -> &'a str {
+        sources.snippet(self.span)
+    }
+
     /// The number, if this is a number literal.
     pub fn as_number(&self) -> Option<f64> {
         match self.kind {
@@ -63,15 +67,25 @@ pub struct Binding {
     pub value: Value,
 }
 
-/// One segment of a [`PortPath`]: an identifier with optional indices (`node[2]`).
+/// One segment of a [`PortPath`]: an identifier with optional indices (`node[2]`). The
+/// identifier is not copied out of the path text (a large netlist has millions of segments):
+/// [`PathSegment::name`] reads it from there.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PathSegment {
-    /// The identifier.
-    pub name: String,
     /// Indices `[i]` following it (reserved syntax; usually empty).
     pub indices: Vec<usize>,
-    /// Byte range of this segment within the path text.
+    /// Byte range of this segment (identifier and indices) within the path text.
     pub range: std::ops::Range<usize>,
+    /// Length in bytes of the identifier that starts the segment.
+    pub name_len: usize,
+}
+
+impl PathSegment {
+    /// The identifier, given the text of the path this segment was parsed from.
+    pub fn name<'a>(&self, path: &'a str) -> &'a str {
+        path.get(self.range.start..self.range.start + self.name_len)
+            .unwrap_or("")
+    }
 }
 
 /// A dot-separated path like `R1.p` or `hx.node[2].T`.
@@ -88,7 +102,12 @@ pub struct PortPath {
 impl PortPath {
     /// The first segment's identifier (the component or exposed port name).
     pub fn head(&self) -> Option<&str> {
-        self.segments.first().map(|s| s.name.as_str())
+        self.segment_name(0)
+    }
+
+    /// The identifier of segment `i`.
+    pub fn segment_name(&self, i: usize) -> Option<&str> {
+        self.segments.get(i).map(|s| s.name(&self.text))
     }
 }
 

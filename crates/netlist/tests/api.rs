@@ -33,9 +33,9 @@ fn values_keep_kind_span_and_raw() {
     );
     let p = &n.root_file().parameters;
     assert_eq!(p[0].value.as_number(), Some(1e-6));
-    assert_eq!(p[0].value.raw, "1e-6");
+    assert_eq!(p[0].value.raw(&n.sources), "1e-6");
     assert_eq!(p[1].value.as_str(), Some("R*C"));
-    assert_eq!(p[1].value.raw, "\"R*C\"");
+    assert_eq!(p[1].value.raw(&n.sources), "\"R*C\"");
     assert_eq!(p[2].value.kind, ValueKind::Bool(true));
     match &p[3].value.kind {
         ValueKind::List(rows) => {
@@ -207,6 +207,7 @@ fn helpers() {
     assert_eq!(p.len(), 3);
     assert_eq!(p[1].indices, [2]);
     assert_eq!(p[1].range, 3..10);
+    assert_eq!(p[1].name("hx.node[2].T"), "node");
     assert!(
         parse_path("a..b").is_err() && parse_path("a.").is_err() && parse_path("a[x]").is_err()
     );

@@ -47,7 +47,8 @@ fn full_schema_loads() {
     assert_eq!((l, c), (6, 9));
     assert_eq!(n.sources.snippet(m.parameters[0].name.span), "\"R\"");
     let hx = &m.connections[3].paths[0];
-    assert_eq!(hx.segments[1].name, "node");
+    assert_eq!(hx.segment_name(1), Some("node"));
+    assert_eq!(hx.segments[1].name(&hx.text), "node");
     assert_eq!(hx.segments[1].indices, vec![2]);
 }
 
