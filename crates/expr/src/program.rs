@@ -15,7 +15,6 @@ use rustc_hash::FxHashMap;
 
 use crate::arena::{eval_binary, eval_unary, Arena, Binary, ExprId, Node, RelOp, SymId, Unary};
 use crate::external::ExternalFunction;
-use crate::scratch::Scratch;
 
 /// Where a symbol's value is read from: `banks[bank][index]`.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Hash)]
@@ -154,6 +153,104 @@ pub struct EvalContext<'a> {
     pub relations: Option<&'a [bool]>,
 }
 
+/// The nodes reachable from some roots, as a bitset over the arena's ids plus, per 64-id word,
+/// the number of reachable nodes in earlier words (so the rank of a node, its position in the
+/// ascending order, is one read and one popcount).
+struct Marks {
+    /// Bit `i % 64` of word `i / 64`: node `i` is reachable.
+    bits: Vec<u64>,
+    /// Reachable nodes in the words before each word (filled by [`Marks::order`]).
+    rank: Vec<u32>,
+    /// The words holding reachable nodes are within `lo..end`.
+    lo: usize,
+    end: usize,
+}
+
+impl Marks {
+    /// Marks every node reachable from `roots` (iterative depth-first search).
+    fn collect(arena: &Arena, roots: &[ExprId]) -> Self {
+        // `vec![0; n]` maps fresh zeroed pages; only the words that get a mark are touched.
+        let mut bits = vec![0u64; arena.len().div_ceil(64)];
+        let mut stack: Vec<ExprId> = Vec::new();
+        let (mut lo, mut end) = (usize::MAX, 0);
+        let mut visit = |e: ExprId, stack: &mut Vec<ExprId>| {
+            let (w, b) = (e.index() / 64, e.index() % 64);
+            if bits[w] & (1 << b) == 0 {
+                bits[w] |= 1 << b;
+                stack.push(e);
+            }
+        };
+        for &r in roots {
+            visit(r, &mut stack);
+        }
+        while let Some(e) = stack.pop() {
+            lo = lo.min(e.index() / 64);
+            end = end.max(e.index() / 64 + 1);
+            match arena.node(e) {
+                Node::Const(_) | Node::Sym(_) | Node::Time => {}
+                Node::Unary(_, a) => visit(a, &mut stack),
+                Node::Binary(_, a, b) | Node::Rel { a, b, .. } => {
+                    visit(a, &mut stack);
+                    visit(b, &mut stack);
+                }
+                Node::If(c, a, b) => {
+                    visit(c, &mut stack);
+                    visit(a, &mut stack);
+                    visit(b, &mut stack);
+                }
+                Node::Call { start, len, .. } => {
+                    for &c in &arena.args[start as usize..(start + len) as usize] {
+                        visit(c, &mut stack);
+                    }
+                }
+            }
+        }
+        Self {
+            bits,
+            rank: Vec::new(),
+            lo: lo.min(end),
+            end,
+        }
+    }
+
+    /// Calls `visit(self, e)` for every marked node `e` in ascending id order (children before
+    /// parents), filling the ranks on the way: inside `visit`, [`Marks::pos_of`] answers for `e`
+    /// and every marked node below it.
+    fn for_each<E>(
+        &mut self,
+        mut visit: impl FnMut(&Self, ExprId) -> Result<(), E>,
+    ) -> Result<(), E> {
+        self.rank = Vec::with_capacity(self.end - self.lo);
+        let mut count = 0u32;
+        for w in self.lo..self.end {
+            self.rank.push(count);
+            let mut m = self.bits[w];
+            count += m.count_ones();
+            while m != 0 {
+                visit(self, ExprId((w * 64) as u32 + m.trailing_zeros()))?;
+                m &= m - 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of marked nodes (after [`Marks::for_each`]).
+    fn count(&self) -> usize {
+        self.bits[self.lo..self.end]
+            .iter()
+            .map(|w| w.count_ones() as usize)
+            .sum()
+    }
+
+    /// The position of marked node `e` in the ascending order of the marked nodes.
+    #[inline]
+    fn pos_of(&self, e: ExprId) -> u32 {
+        let (w, b) = (e.index() / 64, e.index() % 64);
+        let below = self.bits[w] & ((1u64 << b) - 1);
+        self.rank[w - self.lo] + below.count_ones()
+    }
+}
+
 impl Program {
     /// Compiles `outputs` (evaluated in this order into the output slice). `slot(s)` says where
     /// symbol `s` is read from. Event relations found in `relations` read their frozen value when
@@ -167,32 +264,19 @@ impl Program {
         slot: &mut dyn FnMut(SymId) -> Option<Slot>,
         relations: &RelationTable,
     ) -> Result<Program, ProgramError> {
-        // Instruction i computes order[i], so a node's register is its position in the order: the
-        // scratch's position map replaces a hash map from node to register.
-        let mut sc = arena.scratch.take();
-        let mut order = Vec::new();
-        arena.collect(outputs, &mut sc, &mut order);
-        sc.number(&order);
-        let result = Self::compile_order(arena, &order, outputs, &sc, slot, relations);
-        arena.scratch.give(sc);
-        result
-    }
-
-    fn compile_order(
-        arena: &Arena,
-        order: &[ExprId],
-        outputs: &[ExprId],
-        sc: &Scratch,
-        slot: &mut dyn FnMut(SymId) -> Option<Slot>,
-        relations: &RelationTable,
-    ) -> Result<Program, ProgramError> {
-        let mut instrs = Vec::with_capacity(order.len());
+        // Instruction i computes order[i], so a node's register is its position in the order. The
+        // reachable set is a bitset over the arena with a running count per word, so a node's
+        // position is one count plus one popcount: about 0.2 bytes per arena node, where the
+        // scratch's per-node stamps and positions are 8 bytes (a program compiled on a second
+        // thread needs a second scratch, which then stays in the arena's pool).
+        let mut marks = Marks::collect(arena, outputs);
+        let mut instrs = Vec::with_capacity(marks.count());
         let mut call_args = Vec::new();
         let mut funcs: Vec<Arc<dyn ExternalFunction>> = Vec::new();
         let mut func_index: Vec<u32> = Vec::new();
         let mut max_args = 0;
-        let r = |x: ExprId| sc.pos_of(x) as u32;
-        for &e in order {
+        marks.for_each(|marks, e| {
+            let r = |x: ExprId| marks.pos_of(x);
             let ins = match arena.node(e) {
                 Node::Const(bits) => Instr::Const(f64::from_bits(bits)),
                 Node::Sym(s) => {
@@ -233,8 +317,9 @@ impl Program {
                 }
             };
             instrs.push(ins);
-        }
-        let outputs = outputs.iter().map(|&o| r(o)).collect();
+            Ok(())
+        })?;
+        let outputs = outputs.iter().map(|&o| marks.pos_of(o)).collect();
         Ok(Program {
             instrs,
             outputs,
