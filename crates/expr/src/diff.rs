@@ -1,7 +1,7 @@
 //! Symbolic differentiation: partial derivatives with respect to a symbol and total time
 //! derivatives, both by one forward sweep over the DAG in topological (id) order.
 
-use crate::arena::{Arena, Binary, ExprId, Node, RelOp, SymId, Unary};
+use crate::arena::{Arena, Binary, ExprId, FuncId, Node, RelOp, SymId, Unary};
 use crate::scratch::Scratch;
 
 /// Sparse partial derivatives of several expressions (see [`Arena::jacobian`]).
@@ -21,6 +21,116 @@ impl SparseJacobian {
     pub fn row(&self, i: usize) -> &[(SymId, ExprId)] {
         &self.entries[self.row_ptr[i]..self.row_ptr[i + 1]]
     }
+}
+
+/// State of the forward sweep of [`Arena::jacobian`].
+struct Sweep {
+    /// The sparse gradients of the swept nodes, one after another, each ascending by symbol.
+    ent: Vec<(SymId, ExprId)>,
+    /// Per position in the sweep order: the end of its gradient in `ent` (it starts where the
+    /// previous one ends).
+    end: Vec<u32>,
+    zero: ExprId,
+    one: ExprId,
+    /// `(function, argument, arity)` -> the registered partial (`None`: the function is
+    /// constant in that argument), so a call node asks its function and registers the partial by
+    /// name once per sweep rather than once per node and symbol.
+    partial_funcs: Vec<(FuncId, usize, usize, Option<FuncId>)>,
+    /// Per argument of the call being differentiated: cursor and end of its gradient in `ent`.
+    cursors: Vec<(usize, usize)>,
+    union: Vec<SymId>,
+    args: Vec<ExprId>,
+    /// Per argument of the call being differentiated: its partial call, once built.
+    arg_partials: Vec<Option<ExprId>>,
+    terms: Vec<ExprId>,
+}
+
+impl Sweep {
+    /// The range in `ent` of the gradient of order position `i`.
+    #[inline]
+    fn range(&self, i: usize) -> (usize, usize) {
+        let lo = if i == 0 { 0 } else { self.end[i - 1] as usize };
+        (lo, self.end[i] as usize)
+    }
+
+    /// The gradient of order position `i`.
+    fn gradient(&self, i: usize) -> &[(SymId, ExprId)] {
+        let (lo, hi) = self.range(i);
+        &self.ent[lo..hi]
+    }
+
+    /// One step of the walk over the union of two sorted gradients `ent[*ia..ea]` and
+    /// `ent[*ib..eb]` (not both empty): the smallest symbol left and its derivative in each (zero
+    /// where absent), advancing past it.
+    #[inline]
+    fn merge_step(
+        &self,
+        ia: &mut usize,
+        ea: usize,
+        ib: &mut usize,
+        eb: usize,
+    ) -> (SymId, ExprId, ExprId) {
+        let sa = (*ia < ea).then(|| self.ent[*ia].0);
+        let sb = (*ib < eb).then(|| self.ent[*ib].0);
+        let s = match (sa, sb) {
+            (Some(x), Some(y)) => x.min(y),
+            (Some(x), None) => x,
+            (None, Some(y)) => y,
+            (None, None) => unreachable!("merge_step past both ends"),
+        };
+        let take = |i: &mut usize, si: Option<SymId>| {
+            if si == Some(s) {
+                let d = self.ent[*i].1;
+                *i += 1;
+                d
+            } else {
+                self.zero
+            }
+        };
+        let da = take(ia, sa);
+        let db = take(ib, sb);
+        (s, da, db)
+    }
+
+    /// The partial of `func` in argument `k` as a registered function (see `partial_funcs`).
+    ///
+    /// # Errors
+    /// When the partial's arity differs from the call's (as [`Arena::call`] would report).
+    fn partial_func(
+        &mut self,
+        ar: &mut Arena,
+        func: FuncId,
+        k: usize,
+        arity: usize,
+    ) -> Result<Option<FuncId>, DiffError> {
+        if let Some(&(_, _, _, p)) = self
+            .partial_funcs
+            .iter()
+            .find(|&&(f, i, n, _)| f == func && i == k && n == arity)
+        {
+            return Ok(p);
+        }
+        let f = ar.func(func).clone();
+        let p = match f.partial(k) {
+            None => None,
+            Some(p) if p.arity() != arity => {
+                return Err(DiffError::NoPartial {
+                    func: f.name().to_string(),
+                    arg: k,
+                })
+            }
+            Some(p) => Some(ar.register(p)),
+        };
+        self.partial_funcs.push((func, k, arity, p));
+        Ok(p)
+    }
+}
+
+/// Symbol-independent parts of a binary node's partials, built at first use.
+#[derive(Default)]
+struct BinaryCache {
+    first: Option<ExprId>,
+    second: Option<ExprId>,
 }
 
 /// Error of symbolic differentiation.
@@ -158,11 +268,6 @@ impl Arena {
         let mut order = Vec::new();
         self.collect(roots, sc, &mut order);
         sc.number(&order);
-        // The sparse gradient of order[i] is ent[range[i].0..range[i].1], ascending by symbol.
-        let mut ent: Vec<(SymId, ExprId)> = Vec::new();
-        let mut range: Vec<(u32, u32)> = Vec::with_capacity(order.len());
-        let mut union: Vec<SymId> = Vec::new();
-        let mut children: Vec<ExprId> = Vec::new();
         // needed[i]: some root's derivative reads the derivative of order[i]. Conditions of `if`,
         // operands of relations and of piecewise-constant operations are read by none, so their
         // subtrees (unless shared with a needed use) are not differentiated at all.
@@ -193,68 +298,320 @@ impl Arena {
                 }
             }
         }
-        let mut no_seed = |_: SymId| zero;
+        let mut sweep = Sweep {
+            ent: Vec::new(),
+            end: Vec::with_capacity(order.len()),
+            zero,
+            one,
+            partial_funcs: Vec::new(),
+            cursors: Vec::new(),
+            union: Vec::new(),
+            args: Vec::new(),
+            arg_partials: Vec::new(),
+            terms: Vec::new(),
+        };
         for (i, &n) in order.iter().enumerate() {
-            let start = ent.len() as u32;
-            if !needed[i] {
-                range.push((start, start));
-                continue;
+            if needed[i] {
+                self.jacobian_node(n, &mut sweep, sc, is_wrt)?;
             }
-            let node = self.node(n);
-            if let Node::Sym(s) = node {
-                if is_wrt(s) {
-                    ent.push((s, one));
-                }
-                range.push((start, ent.len() as u32));
-                continue;
-            }
-            if matches!(node, Node::Const(_) | Node::Time | Node::Rel { .. }) {
-                range.push((start, start));
-                continue;
-            }
-            children.clear();
-            children.extend(node.children(self));
-            if let Node::If(c, _, _) = node {
-                // The condition's derivative is never used (an `if` differentiates to a selection
-                // of its branches' derivatives).
-                if let Some(k) = children.iter().position(|&x| x == c) {
-                    children.remove(k);
-                }
-            }
-            union.clear();
-            for &c in &children {
-                let (a, b) = range[sc.pos_of(c)];
-                union.extend(ent[a as usize..b as usize].iter().map(|&(s, _)| s));
-            }
-            if children.len() > 1 {
-                union.sort_unstable();
-                union.dedup();
-            }
-            for &s in &union {
-                let get = |x: ExprId| {
-                    let (a, b) = range[sc.pos_of(x)];
-                    let g = &ent[a as usize..b as usize];
-                    match g.binary_search_by_key(&s, |&(t, _)| t) {
-                        Ok(k) => g[k].1,
-                        Err(_) => zero,
-                    }
-                };
-                let dn = self.derivative_of_node(n, &get, &mut no_seed, zero, zero)?;
-                if dn != zero {
-                    ent.push((s, dn));
-                }
-            }
-            range.push((start, ent.len() as u32));
+            sweep.end.push(sweep.ent.len() as u32);
         }
         let mut row_ptr = Vec::with_capacity(roots.len() + 1);
         let mut entries = Vec::new();
         row_ptr.push(0);
         for &r in roots {
-            let (a, b) = range[sc.pos_of(r)];
-            entries.extend_from_slice(&ent[a as usize..b as usize]);
+            entries.extend_from_slice(sweep.gradient(sc.pos_of(r)));
             row_ptr.push(entries.len());
         }
         Ok(SparseJacobian { row_ptr, entries })
+    }
+
+    /// Appends the sparse gradient of `n` to `w.ent`, from the gradients of its children.
+    ///
+    /// Builds, entry by entry, the expressions of [`Arena::derivative_of_node`] with the same
+    /// constructor calls in the same order, so the arena ends up exactly as with one
+    /// `derivative_of_node` per symbol. What it saves: a factor that does not depend on the symbol
+    /// (`cos(a)` of `sin(a)`, the partial call of an argument, the relation of `min`/`max`) is
+    /// built at its first use and then reused instead of re-interned per symbol, and each child's
+    /// derivative is found by walking the sorted gradients in step instead of a binary search per
+    /// child and symbol.
+    fn jacobian_node(
+        &mut self,
+        n: ExprId,
+        w: &mut Sweep,
+        sc: &Scratch,
+        is_wrt: &mut dyn FnMut(SymId) -> bool,
+    ) -> Result<(), DiffError> {
+        let zero = w.zero;
+        match self.node(n) {
+            Node::Sym(s) => {
+                if is_wrt(s) {
+                    w.ent.push((s, w.one));
+                }
+            }
+            Node::Const(_)
+            | Node::Time
+            | Node::Rel { .. }
+            | Node::Unary(Unary::Sign | Unary::Not, _)
+            | Node::Binary(Binary::And | Binary::Or, _, _) => {}
+            Node::Unary(op, a) => {
+                let (lo, hi) = w.range(sc.pos_of(a));
+                let mut factor = None;
+                for k in lo..hi {
+                    let (s, da) = w.ent[k];
+                    let dn = self.unary_partial(op, n, a, da, &mut factor, w.one);
+                    if dn != zero {
+                        w.ent.push((s, dn));
+                    }
+                }
+            }
+            Node::Binary(op, a, b) => {
+                let ra = w.range(sc.pos_of(a));
+                let rb = w.range(sc.pos_of(b));
+                let mut cache = BinaryCache::default();
+                let (mut ia, mut ib) = (ra.0, rb.0);
+                while ia < ra.1 || ib < rb.1 {
+                    let (s, da, db) = w.merge_step(&mut ia, ra.1, &mut ib, rb.1);
+                    let dn = self.binary_partial(op, n, a, b, da, db, &mut cache);
+                    if dn != zero {
+                        w.ent.push((s, dn));
+                    }
+                }
+            }
+            Node::If(c, a, b) => {
+                // The condition's derivative is never used (an `if` differentiates to a selection
+                // of its branches' derivatives).
+                let ra = w.range(sc.pos_of(a));
+                let rb = w.range(sc.pos_of(b));
+                let (mut ia, mut ib) = (ra.0, rb.0);
+                while ia < ra.1 || ib < rb.1 {
+                    let (s, da, db) = w.merge_step(&mut ia, ra.1, &mut ib, rb.1);
+                    let dn = self.if_then_else(c, da, db);
+                    if dn != zero {
+                        w.ent.push((s, dn));
+                    }
+                }
+            }
+            Node::Call { func, start, len } => {
+                w.args.clear();
+                w.args
+                    .extend_from_slice(&self.args[start as usize..(start + len) as usize]);
+                w.union.clear();
+                w.cursors.clear();
+                for &x in &w.args {
+                    let (lo, hi) = w.range(sc.pos_of(x));
+                    w.union.extend(w.ent[lo..hi].iter().map(|&(s, _)| s));
+                    w.cursors.push((lo, hi));
+                }
+                if w.args.len() > 1 {
+                    w.union.sort_unstable();
+                    w.union.dedup();
+                }
+                w.arg_partials.clear();
+                w.arg_partials.resize(w.args.len(), None);
+                for u in 0..w.union.len() {
+                    let s = w.union[u];
+                    w.terms.clear();
+                    for k in 0..w.args.len() {
+                        let (cur, hi) = &mut w.cursors[k];
+                        while *cur < *hi && w.ent[*cur].0 < s {
+                            *cur += 1;
+                        }
+                        if *cur == *hi || w.ent[*cur].0 != s {
+                            continue;
+                        }
+                        let darg = w.ent[*cur].1;
+                        // A partial that is `None` (the function is constant in the argument)
+                        // contributes nothing.
+                        let pe = match w.arg_partials[k] {
+                            Some(pe) => pe,
+                            None => {
+                                let Some(pf) = w.partial_func(self, func, k, w.args.len())? else {
+                                    continue;
+                                };
+                                let pe = self.call_id(pf, &w.args);
+                                w.arg_partials[k] = Some(pe);
+                                pe
+                            }
+                        };
+                        let t = self.mul(pe, darg);
+                        w.terms.push(t);
+                    }
+                    let dn = self.sum(w.terms.iter().copied());
+                    if dn != zero {
+                        w.ent.push((s, dn));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `∂op(a)/∂s` given `da = ∂a/∂s`, built as in [`Arena::derivative_of_node`]; `factor` holds the
+    /// symbol-independent part once built.
+    fn unary_partial(
+        &mut self,
+        op: Unary,
+        n: ExprId,
+        a: ExprId,
+        da: ExprId,
+        factor: &mut Option<ExprId>,
+        one: ExprId,
+    ) -> ExprId {
+        let mut cached = |ar: &mut Self, make: &dyn Fn(&mut Self) -> ExprId| match *factor {
+            Some(f) => f,
+            None => {
+                let f = make(ar);
+                *factor = Some(f);
+                f
+            }
+        };
+        match op {
+            Unary::Neg => self.neg(da),
+            Unary::Exp => self.mul(n, da),
+            Unary::Log => self.div(da, a),
+            Unary::Sqrt => {
+                let two_s = cached(self, &|ar| ar.scale(2.0, n));
+                self.div(da, two_s)
+            }
+            Unary::Sin => {
+                let f1 = cached(self, &|ar| ar.unary(Unary::Cos, a));
+                self.mul(f1, da)
+            }
+            Unary::Cos => {
+                let f1 = cached(self, &|ar| {
+                    let s = ar.unary(Unary::Sin, a);
+                    ar.neg(s)
+                });
+                self.mul(f1, da)
+            }
+            Unary::Tan => {
+                let f1 = cached(self, &|ar| {
+                    let t2 = ar.mul(n, n);
+                    ar.add(one, t2)
+                });
+                self.mul(f1, da)
+            }
+            Unary::Atan => {
+                let den = cached(self, &|ar| {
+                    let a2 = ar.mul(a, a);
+                    ar.add(one, a2)
+                });
+                self.div(da, den)
+            }
+            Unary::Tanh => {
+                let f1 = cached(self, &|ar| {
+                    let t2 = ar.mul(n, n);
+                    ar.sub(one, t2)
+                });
+                self.mul(f1, da)
+            }
+            Unary::Abs => {
+                let f1 = cached(self, &|ar| ar.unary(Unary::Sign, a));
+                self.mul(f1, da)
+            }
+            Unary::Sign | Unary::Not => self.zero(),
+        }
+    }
+
+    /// `∂op(a, b)/∂s` given `da` and `db`, built as in [`Arena::derivative_of_node`] (and
+    /// [`Arena::pow_derivative`]); `cache` holds the symbol-independent parts once built.
+    #[allow(clippy::too_many_arguments)]
+    fn binary_partial(
+        &mut self,
+        op: Binary,
+        n: ExprId,
+        a: ExprId,
+        b: ExprId,
+        da: ExprId,
+        db: ExprId,
+        cache: &mut BinaryCache,
+    ) -> ExprId {
+        let zero = self.zero();
+        match op {
+            Binary::Add => self.add(da, db),
+            Binary::Sub => self.sub(da, db),
+            Binary::Mul => {
+                let t1 = self.mul(da, b);
+                let t2 = self.mul(a, db);
+                self.add(t1, t2)
+            }
+            Binary::Div => {
+                let t = self.mul(n, db);
+                let num = self.sub(da, t);
+                self.div(num, b)
+            }
+            Binary::Pow => {
+                let mut total = zero;
+                if da != zero {
+                    let t = match cache.first {
+                        Some(t) => t,
+                        None => {
+                            let t = if let Some(c) = self.as_const(b) {
+                                let cm1 = self.constant(c - 1.0);
+                                let p = self.pow(a, cm1);
+                                self.scale(c, p)
+                            } else {
+                                let one = self.one();
+                                let bm1 = self.sub(b, one);
+                                let p = self.pow(a, bm1);
+                                self.mul(b, p)
+                            };
+                            cache.first = Some(t);
+                            t
+                        }
+                    };
+                    total = self.mul(t, da);
+                }
+                if db != zero {
+                    let t = match cache.second {
+                        Some(t) => t,
+                        None => {
+                            let l = self.unary(Unary::Log, a);
+                            let t = self.mul(n, l);
+                            cache.second = Some(t);
+                            t
+                        }
+                    };
+                    let t = self.mul(t, db);
+                    total = self.add(total, t);
+                }
+                total
+            }
+            Binary::Atan2 => {
+                let t1 = self.mul(b, da);
+                let t2 = self.mul(a, db);
+                let num = self.sub(t1, t2);
+                let den = match cache.first {
+                    Some(d) => d,
+                    None => {
+                        let a2 = self.mul(a, a);
+                        let b2 = self.mul(b, b);
+                        let d = self.add(a2, b2);
+                        cache.first = Some(d);
+                        d
+                    }
+                };
+                self.div(num, den)
+            }
+            Binary::Min | Binary::Max => {
+                let c = match cache.first {
+                    Some(c) => c,
+                    None => {
+                        let rel = if op == Binary::Min {
+                            RelOp::Lt
+                        } else {
+                            RelOp::Gt
+                        };
+                        let c = self.relation(rel, a, b, false);
+                        cache.first = Some(c);
+                        c
+                    }
+                };
+                self.if_then_else(c, da, db)
+            }
+            Binary::And | Binary::Or => zero,
+        }
     }
 
     /// The partials `∂e/∂w` for every `w` in `wrt`, by reverse mode: one backward sweep over `e`
