@@ -96,12 +96,12 @@ pub struct CompiledModel {
     pub relations: RelationTable,
     /// Event indicator program (`a - b` per relation).
     pub indicators: Program,
-    /// Output program: one output per name in `output_names`.
+    /// Output program: one output per symbol in `output_syms`.
     pub outputs: Program,
-    /// Output variable names (every variable of the model, including eliminated ones).
-    pub output_names: Vec<String>,
-    /// Output units.
-    pub output_units: Vec<String>,
+    /// The variable of each output (every variable of the model, including eliminated ones);
+    /// see [`CompiledModel::output_name`] and [`CompiledModel::output_unit`]. Symbols rather
+    /// than copies of names and units: a large model has millions of outputs.
+    pub output_syms: Vec<SymId>,
     /// Origin of each row.
     pub row_origin: Vec<EqOrigin>,
     /// Initial equations (hold at the start time only): residual program, one output per
@@ -212,8 +212,7 @@ pub fn generate(
     // Outputs: every variable of the model (kept or eliminated), in creation order; internal
     // in-stream placeholders are left out.
     let mut output_exprs = Vec::new();
-    let mut output_names = Vec::new();
-    let mut output_units = Vec::new();
+    let mut output_syms = Vec::new();
     for i in 0..flat.syms.len() {
         let info = &flat.syms[i];
         if !matches!(info.role, Role::Variable)
@@ -229,8 +228,7 @@ pub fn generate(
             None => continue,
         };
         output_exprs.push(e);
-        output_names.push(info.name.clone());
-        output_units.push(info.attrs.unit.to_string());
+        output_syms.push(s);
     }
 
     // Initial equations, rewritten over the kept unknowns.
@@ -358,8 +356,7 @@ pub fn generate(
         relations,
         indicators,
         outputs,
-        output_names,
-        output_units,
+        output_syms,
         row_origin,
         init_residual,
         init_jacobian,
@@ -411,6 +408,21 @@ impl CompiledModel {
     /// Number of unknowns.
     pub fn size(&self) -> usize {
         self.names.len()
+    }
+
+    /// Number of outputs (see [`CompiledModel::output_syms`]).
+    pub fn n_outputs(&self) -> usize {
+        self.output_syms.len()
+    }
+
+    /// The variable name of output `k`.
+    pub fn output_name(&self, k: usize) -> String {
+        self.flat.name_of(self.output_syms[k])
+    }
+
+    /// The unit of output `k`.
+    pub fn output_unit(&self, k: usize) -> &str {
+        &self.flat.sym(self.output_syms[k]).attrs.unit
     }
 
     /// Fresh workspaces.

@@ -657,17 +657,17 @@ pub fn simulate(
 ) -> SimOutcome {
     let t0 = Instant::now();
     let m = &c.model;
-    let keep: Vec<usize> = (0..m.output_names.len())
+    let keep: Vec<usize> = (0..m.n_outputs())
         .filter(|&i| {
             opts.vars.is_empty()
                 || opts
                     .vars
                     .iter()
-                    .any(|p| results::glob_match(p, &m.output_names[i]))
+                    .any(|p| results::glob_match(p, &m.output_name(i)))
         })
         .collect();
-    let names: Vec<String> = keep.iter().map(|&i| m.output_names[i].clone()).collect();
-    let units: Vec<String> = keep.iter().map(|&i| m.output_units[i].clone()).collect();
+    let names: Vec<String> = keep.iter().map(|&i| m.output_name(i)).collect();
+    let units: Vec<String> = keep.iter().map(|&i| m.output_unit(i).to_string()).collect();
     let mut results = Results::new(names, units);
     let outcome =
         |results: Results, stats: SimStats, error: Option<String>, interrupted: bool| SimOutcome {
@@ -692,7 +692,7 @@ pub fn simulate(
     let n = m.size();
     if n == 0 {
         // Everything is an explicit function of time: evaluate the outputs on the grid.
-        let mut all = vec![0.0; m.output_names.len()];
+        let mut all = vec![0.0; m.n_outputs()];
         let mut row = vec![0.0; keep.len()];
         let mut k = 0u64;
         loop {
@@ -742,7 +742,7 @@ pub fn simulate(
         sopts.max_step = h;
     }
     let mut out_ws = m.workspaces();
-    let mut all = vec![0.0; m.output_names.len()];
+    let mut all = vec![0.0; m.n_outputs()];
     let mut row = vec![0.0; keep.len()];
     let mut record = |results: &mut Results, t: f64, y: &[f64], yp: &[f64], rel: &[bool]| {
         m.eval_outputs(&mut out_ws, t, y, yp, Some(rel), &mut all);
