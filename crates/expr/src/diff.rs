@@ -2,6 +2,7 @@
 //! derivatives, both by one forward sweep over the DAG in topological (id) order.
 
 use crate::arena::{Arena, Binary, ExprId, FuncId, Node, RelOp, SymId, Unary};
+use crate::program::Marks;
 use crate::scratch::Scratch;
 
 /// Sparse partial derivatives of several expressions (see [`Arena::jacobian`]).
@@ -27,7 +28,7 @@ impl SparseJacobian {
 struct Sweep {
     /// The sparse gradients of the swept nodes, one after another, each ascending by symbol.
     ent: Vec<(SymId, ExprId)>,
-    /// Per position in the sweep order: the end of its gradient in `ent` (it starts where the
+    /// Per needed node, in id order: the end of its gradient in `ent` (it starts where the
     /// previous one ends).
     end: Vec<u32>,
     zero: ExprId,
@@ -46,14 +47,14 @@ struct Sweep {
 }
 
 impl Sweep {
-    /// The range in `ent` of the gradient of order position `i`.
+    /// The range in `ent` of the gradient of the `i`-th needed node.
     #[inline]
     fn range(&self, i: usize) -> (usize, usize) {
         let lo = if i == 0 { 0 } else { self.end[i - 1] as usize };
         (lo, self.end[i] as usize)
     }
 
-    /// The gradient of order position `i`.
+    /// The gradient of the `i`-th needed node.
     fn gradient(&self, i: usize) -> &[(SymId, ExprId)] {
         let (lo, hi) = self.range(i);
         &self.ent[lo..hi]
@@ -251,56 +252,36 @@ impl Arena {
         roots: &[ExprId],
         is_wrt: &mut dyn FnMut(SymId) -> bool,
     ) -> Result<SparseJacobian, DiffError> {
-        let mut sc = self.scratch.take_mut();
-        let r = self.jacobian_with(roots, is_wrt, &mut sc);
-        self.scratch.give_mut(sc);
-        r
-    }
-
-    fn jacobian_with(
-        &mut self,
-        roots: &[ExprId],
-        is_wrt: &mut dyn FnMut(SymId) -> bool,
-        sc: &mut Scratch,
-    ) -> Result<SparseJacobian, DiffError> {
         let zero = self.zero();
         let one = self.one();
-        let mut order = Vec::new();
-        self.collect(roots, sc, &mut order);
-        sc.number(&order);
-        // needed[i]: some root's derivative reads the derivative of order[i]. Conditions of `if`,
-        // operands of relations and of piecewise-constant operations are read by none, so their
-        // subtrees (unless shared with a needed use) are not differentiated at all.
-        let mut needed = vec![false; order.len()];
+        // The nodes whose derivative some root's derivative reads. Conditions of `if`, operands of
+        // relations and of piecewise-constant operations are read by none, so their subtrees
+        // (unless shared with a needed use) are not differentiated at all.
+        let mut needed = Marks::new(self.len());
         for &r in roots {
-            needed[sc.pos_of(r)] = true;
+            needed.mark(r);
         }
-        for i in (0..order.len()).rev() {
-            if !needed[i] {
-                continue;
+        needed.close_down(|m, e| match self.node(e) {
+            Node::Const(_)
+            | Node::Sym(_)
+            | Node::Time
+            | Node::Rel { .. }
+            | Node::Unary(Unary::Sign | Unary::Not, _)
+            | Node::Binary(Binary::And | Binary::Or, _, _) => {}
+            Node::Unary(_, a) => m.mark(a),
+            Node::Binary(_, a, b) | Node::If(_, a, b) => {
+                m.mark(a);
+                m.mark(b);
             }
-            match self.node(order[i]) {
-                Node::Const(_)
-                | Node::Sym(_)
-                | Node::Time
-                | Node::Rel { .. }
-                | Node::Unary(Unary::Sign | Unary::Not, _)
-                | Node::Binary(Binary::And | Binary::Or, _, _) => {}
-                Node::Unary(_, a) => needed[sc.pos_of(a)] = true,
-                Node::Binary(_, a, b) | Node::If(_, a, b) => {
-                    needed[sc.pos_of(a)] = true;
-                    needed[sc.pos_of(b)] = true;
-                }
-                Node::Call { start, len, .. } => {
-                    for &x in &self.args[start as usize..(start + len) as usize] {
-                        needed[sc.pos_of(x)] = true;
-                    }
+            Node::Call { start, len, .. } => {
+                for &x in &self.args[start as usize..(start + len) as usize] {
+                    m.mark(x);
                 }
             }
-        }
+        });
         let mut sweep = Sweep {
             ent: Vec::new(),
-            end: Vec::with_capacity(order.len()),
+            end: Vec::with_capacity(needed.count()),
             zero,
             one,
             partial_funcs: Vec::new(),
@@ -310,17 +291,17 @@ impl Arena {
             arg_partials: Vec::new(),
             terms: Vec::new(),
         };
-        for (i, &n) in order.iter().enumerate() {
-            if needed[i] {
-                self.jacobian_node(n, &mut sweep, sc, is_wrt)?;
-            }
+        // Children before parents: every child's gradient is known when its parent is swept.
+        needed.for_each(|m, n| {
+            self.jacobian_node(n, &mut sweep, m, is_wrt)?;
             sweep.end.push(sweep.ent.len() as u32);
-        }
+            Ok(())
+        })?;
         let mut row_ptr = Vec::with_capacity(roots.len() + 1);
         let mut entries = Vec::new();
         row_ptr.push(0);
         for &r in roots {
-            entries.extend_from_slice(sweep.gradient(sc.pos_of(r)));
+            entries.extend_from_slice(sweep.gradient(needed.pos_of(r)));
             row_ptr.push(entries.len());
         }
         Ok(SparseJacobian { row_ptr, entries })
@@ -339,7 +320,7 @@ impl Arena {
         &mut self,
         n: ExprId,
         w: &mut Sweep,
-        sc: &Scratch,
+        sc: &Marks,
         is_wrt: &mut dyn FnMut(SymId) -> bool,
     ) -> Result<(), DiffError> {
         let zero = w.zero;

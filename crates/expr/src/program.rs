@@ -46,7 +46,8 @@ impl RelationTable {
     /// Collects the event relations reachable from `roots`, in ascending node order.
     pub fn collect(arena: &Arena, roots: &[ExprId]) -> Self {
         let mut t = Self::default();
-        for n in arena.reachable(roots) {
+        let mut marks = Marks::reachable(arena, roots);
+        let _ = marks.for_each(|_, n| {
             if let Node::Rel {
                 op,
                 a,
@@ -57,7 +58,8 @@ impl RelationTable {
                 t.index.insert(n, t.relations.len() as u32);
                 t.relations.push((n, op, a, b));
             }
-        }
+            Ok::<(), ()>(())
+        });
         t
     }
 
@@ -153,74 +155,99 @@ pub struct EvalContext<'a> {
     pub relations: Option<&'a [bool]>,
 }
 
-/// The nodes reachable from some roots, as a bitset over the arena's ids plus, per 64-id word,
-/// the number of reachable nodes in earlier words (so the rank of a node, its position in the
-/// ascending order, is one read and one popcount).
-struct Marks {
-    /// Bit `i % 64` of word `i / 64`: node `i` is reachable.
+/// A set of arena nodes as a bitset over their ids plus, per 64-id word, the number of members in
+/// earlier words, so the rank of a member (its position in the ascending order of the set) is one
+/// read and one popcount: about 0.2 bytes per arena node, where a scratch's per-node stamps and
+/// positions are 8 (and a query on a second thread needs a second scratch, which then stays in
+/// the arena's pool).
+pub(crate) struct Marks {
+    /// Bit `i % 64` of word `i / 64`: node `i` is a member.
     bits: Vec<u64>,
-    /// Reachable nodes in the words before each word (filled by [`Marks::order`]).
+    /// Members in the words before each word of `lo..end` (filled by [`Marks::for_each`]).
     rank: Vec<u32>,
-    /// The words holding reachable nodes are within `lo..end`.
+    /// The words holding members are within `lo..end`.
     lo: usize,
     end: usize,
 }
 
 impl Marks {
-    /// Marks every node reachable from `roots` (iterative depth-first search).
-    fn collect(arena: &Arena, roots: &[ExprId]) -> Self {
+    /// An empty set over an arena of `n` nodes.
+    pub(crate) fn new(n: usize) -> Self {
         // `vec![0; n]` maps fresh zeroed pages; only the words that get a mark are touched.
-        let mut bits = vec![0u64; arena.len().div_ceil(64)];
-        let mut stack: Vec<ExprId> = Vec::new();
-        let (mut lo, mut end) = (usize::MAX, 0);
-        let mut visit = |e: ExprId, stack: &mut Vec<ExprId>| {
-            let (w, b) = (e.index() / 64, e.index() % 64);
-            if bits[w] & (1 << b) == 0 {
-                bits[w] |= 1 << b;
-                stack.push(e);
-            }
-        };
-        for &r in roots {
-            visit(r, &mut stack);
-        }
-        while let Some(e) = stack.pop() {
-            lo = lo.min(e.index() / 64);
-            end = end.max(e.index() / 64 + 1);
-            match arena.node(e) {
-                Node::Const(_) | Node::Sym(_) | Node::Time => {}
-                Node::Unary(_, a) => visit(a, &mut stack),
-                Node::Binary(_, a, b) | Node::Rel { a, b, .. } => {
-                    visit(a, &mut stack);
-                    visit(b, &mut stack);
-                }
-                Node::If(c, a, b) => {
-                    visit(c, &mut stack);
-                    visit(a, &mut stack);
-                    visit(b, &mut stack);
-                }
-                Node::Call { start, len, .. } => {
-                    for &c in &arena.args[start as usize..(start + len) as usize] {
-                        visit(c, &mut stack);
-                    }
-                }
-            }
-        }
         Self {
-            bits,
+            bits: vec![0u64; n.div_ceil(64)],
             rank: Vec::new(),
-            lo: lo.min(end),
-            end,
+            lo: 0,
+            end: 0,
         }
     }
 
-    /// Calls `visit(self, e)` for every marked node `e` in ascending id order (children before
+    /// Adds `e`. During [`Marks::close_down`], only nodes below the one being visited.
+    #[inline]
+    pub(crate) fn mark(&mut self, e: ExprId) {
+        let w = e.index() / 64;
+        self.bits[w] |= 1 << (e.index() % 64);
+        self.end = self.end.max(w + 1);
+    }
+
+    /// Every node reachable from `roots`.
+    pub(crate) fn reachable(arena: &Arena, roots: &[ExprId]) -> Self {
+        let mut m = Self::new(arena.len());
+        for &r in roots {
+            m.mark(r);
+        }
+        m.close_down(|m, e| match arena.node(e) {
+            Node::Const(_) | Node::Sym(_) | Node::Time => {}
+            Node::Unary(_, a) => m.mark(a),
+            Node::Binary(_, a, b) | Node::Rel { a, b, .. } => {
+                m.mark(a);
+                m.mark(b);
+            }
+            Node::If(c, a, b) => {
+                m.mark(c);
+                m.mark(a);
+                m.mark(b);
+            }
+            Node::Call { start, len, .. } => {
+                for &c in &arena.args[start as usize..(start + len) as usize] {
+                    m.mark(c);
+                }
+            }
+        });
+        m
+    }
+
+    /// Calls `visit(self, e)` for every member `e` in descending id order, including the members
+    /// `visit` adds below `e` on the way. Children have smaller ids than their parents, so marking
+    /// children in `visit` closes the set downwards (a traversal without a stack).
+    pub(crate) fn close_down(&mut self, mut visit: impl FnMut(&mut Self, ExprId)) {
+        let mut lo = self.end;
+        for w in (0..self.end).rev() {
+            let mut below = u64::MAX;
+            loop {
+                let m = self.bits[w] & below;
+                if m == 0 {
+                    break;
+                }
+                let b = 63 - m.leading_zeros();
+                below = (1u64 << b) - 1;
+                visit(self, ExprId((w * 64) as u32 + b));
+            }
+            if self.bits[w] != 0 {
+                lo = w;
+            }
+        }
+        self.lo = lo;
+    }
+
+    /// Calls `visit(self, e)` for every member `e` in ascending id order (children before
     /// parents), filling the ranks on the way: inside `visit`, [`Marks::pos_of`] answers for `e`
-    /// and every marked node below it.
-    fn for_each<E>(
+    /// and every member below it. Call after the last [`Marks::close_down`].
+    pub(crate) fn for_each<E>(
         &mut self,
         mut visit: impl FnMut(&Self, ExprId) -> Result<(), E>,
     ) -> Result<(), E> {
-        self.rank = Vec::with_capacity(self.end - self.lo);
+        self.rank = Vec::with_capacity(self.end.saturating_sub(self.lo));
         let mut count = 0u32;
         for w in self.lo..self.end {
             self.rank.push(count);
@@ -234,20 +261,21 @@ impl Marks {
         Ok(())
     }
 
-    /// Number of marked nodes (after [`Marks::for_each`]).
-    fn count(&self) -> usize {
-        self.bits[self.lo..self.end]
+    /// Number of members.
+    pub(crate) fn count(&self) -> usize {
+        self.bits[self.lo.min(self.end)..self.end]
             .iter()
             .map(|w| w.count_ones() as usize)
             .sum()
     }
 
-    /// The position of marked node `e` in the ascending order of the marked nodes.
+    /// The position of member `e` in the ascending order of the members (inside or after
+    /// [`Marks::for_each`]).
     #[inline]
-    fn pos_of(&self, e: ExprId) -> u32 {
+    pub(crate) fn pos_of(&self, e: ExprId) -> usize {
         let (w, b) = (e.index() / 64, e.index() % 64);
         let below = self.bits[w] & ((1u64 << b) - 1);
-        self.rank[w - self.lo] + below.count_ones()
+        (self.rank[w - self.lo] + below.count_ones()) as usize
     }
 }
 
@@ -264,19 +292,16 @@ impl Program {
         slot: &mut dyn FnMut(SymId) -> Option<Slot>,
         relations: &RelationTable,
     ) -> Result<Program, ProgramError> {
-        // Instruction i computes order[i], so a node's register is its position in the order. The
-        // reachable set is a bitset over the arena with a running count per word, so a node's
-        // position is one count plus one popcount: about 0.2 bytes per arena node, where the
-        // scratch's per-node stamps and positions are 8 bytes (a program compiled on a second
-        // thread needs a second scratch, which then stays in the arena's pool).
-        let mut marks = Marks::collect(arena, outputs);
+        // Instruction i computes the i-th reachable node in id order, so a node's register is its
+        // rank in the reachable set.
+        let mut marks = Marks::reachable(arena, outputs);
         let mut instrs = Vec::with_capacity(marks.count());
         let mut call_args = Vec::new();
         let mut funcs: Vec<Arc<dyn ExternalFunction>> = Vec::new();
         let mut func_index: Vec<u32> = Vec::new();
         let mut max_args = 0;
         marks.for_each(|marks, e| {
-            let r = |x: ExprId| marks.pos_of(x);
+            let r = |x: ExprId| marks.pos_of(x) as u32;
             let ins = match arena.node(e) {
                 Node::Const(bits) => Instr::Const(f64::from_bits(bits)),
                 Node::Sym(s) => {
@@ -289,11 +314,16 @@ impl Program {
                 Node::Time => Instr::Time,
                 Node::Unary(op, a) => Instr::Unary(op, r(a)),
                 Node::Binary(op, a, b) => Instr::Binary(op, r(a), r(b)),
-                Node::Rel { op, a, b, .. } => Instr::Rel {
+                Node::Rel { op, a, b, event } => Instr::Rel {
                     op,
                     a: r(a),
                     b: r(b),
-                    frozen: relations.index_of(e).unwrap_or(u32::MAX),
+                    // Only event relations are in the table.
+                    frozen: if event {
+                        relations.index_of(e).unwrap_or(u32::MAX)
+                    } else {
+                        u32::MAX
+                    },
                 },
                 Node::If(c, a, b) => Instr::Select(r(c), r(a), r(b)),
                 Node::Call { func, .. } => {
@@ -319,7 +349,7 @@ impl Program {
             instrs.push(ins);
             Ok(())
         })?;
-        let outputs = outputs.iter().map(|&o| marks.pos_of(o)).collect();
+        let outputs = outputs.iter().map(|&o| marks.pos_of(o) as u32).collect();
         Ok(Program {
             instrs,
             outputs,
@@ -405,6 +435,40 @@ impl Program {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `Marks::reachable` is `Arena::reachable`, ranks are positions, across word boundaries and
+    /// with shared and repeated roots.
+    #[test]
+    fn marks_are_the_reachable_set_in_order() {
+        let mut ar = Arena::new();
+        let mut ids: Vec<ExprId> = (0..5).map(|k| ar.sym(SymId(k))).collect();
+        for k in 0..400usize {
+            let a = ids[k % ids.len()];
+            let b = ids[(k * 7 + 3) % ids.len()];
+            let e = match k % 3 {
+                0 => ar.add(a, b),
+                1 => ar.mul(a, b),
+                _ => ar.unary(Unary::Sin, a),
+            };
+            ids.push(e);
+        }
+        for roots in [
+            vec![],
+            vec![ids[2]],
+            vec![ids[300], ids[150], ids[300], ids[399]],
+        ] {
+            let want = ar.reachable(&roots);
+            let mut m = Marks::reachable(&ar, &roots);
+            assert_eq!(m.count(), want.len());
+            let mut got = Vec::new();
+            let _ = m.for_each(|m, e| {
+                assert_eq!(m.pos_of(e), got.len());
+                got.push(e);
+                Ok::<(), ()>(())
+            });
+            assert_eq!(got, want);
+        }
+    }
 
     #[test]
     fn program_matches_interpreter() {
