@@ -34,6 +34,65 @@ pub enum Access {
     Yp(u32),
 }
 
+/// How each symbol is read in the DAE ([`Access`] or none), dense by symbol index: the code
+/// generator and the structural passes look up every symbol of every expression, and a symbol
+/// table is dense anyway.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct AccessTable {
+    /// Per symbol: 0 (not read), `1 + 2c` (`y[c]`) or `2 + 2c` (`y'[c]`).
+    codes: Vec<u32>,
+}
+
+impl AccessTable {
+    /// An empty table with room for symbols `0..n` (it grows on insertion).
+    pub fn with_symbols(n: usize) -> Self {
+        Self { codes: vec![0; n] }
+    }
+
+    /// How `s` is read, if it is.
+    #[inline]
+    pub fn get(&self, s: SymId) -> Option<Access> {
+        match self.codes.get(s.0 as usize).copied().unwrap_or(0) {
+            0 => None,
+            k if k % 2 == 1 => Some(Access::Y((k - 1) / 2)),
+            k => Some(Access::Yp((k - 2) / 2)),
+        }
+    }
+
+    /// Whether `s` is read.
+    #[inline]
+    pub fn contains_key(&self, s: SymId) -> bool {
+        self.codes.get(s.0 as usize).is_some_and(|&k| k != 0)
+    }
+
+    /// Records that `s` is read as `a` (replacing what was recorded).
+    ///
+    /// # Panics
+    /// For a column index of 2^31 - 1 or more.
+    pub fn insert(&mut self, s: SymId, a: Access) {
+        let code = match a {
+            Access::Y(c) => c.checked_mul(2).and_then(|k| k.checked_add(1)),
+            Access::Yp(c) => c.checked_mul(2).and_then(|k| k.checked_add(2)),
+        }
+        .expect("column index below 2^31 - 1");
+        let i = s.0 as usize;
+        if i >= self.codes.len() {
+            self.codes.resize(i + 1, 0);
+        }
+        self.codes[i] = code;
+    }
+
+    /// The symbols that are read and how, ascending by symbol.
+    pub fn iter(&self) -> impl Iterator<Item = (SymId, Access)> + '_ {
+        (0..self.codes.len() as u32).filter_map(|i| self.get(SymId(i)).map(|a| (SymId(i), a)))
+    }
+
+    /// The symbols that are read, ascending.
+    pub fn keys(&self) -> impl Iterator<Item = SymId> + '_ {
+        self.iter().map(|(s, _)| s)
+    }
+}
+
 /// The index-1 DAE after structural analysis.
 #[derive(Clone, Debug, Default)]
 pub struct Dae {
@@ -44,7 +103,7 @@ pub struct Dae {
     /// Whether each column is differential (its derivative enters the equations).
     pub differential: Vec<bool>,
     /// How every symbol that occurs is read.
-    pub access: FxHashMap<SymId, Access>,
+    pub access: AccessTable,
     /// Sizes of the blocks of the block lower triangular order of the index-1 system.
     pub block_sizes: Vec<usize>,
     /// Per block: (equation rows, column indices) in evaluation order.
@@ -403,7 +462,7 @@ pub fn analyze_with_incidence(
     let is_state: Vec<bool> = (0..n_vars)
         .map(|v| !is_dummy[v] && nondummy_der(v).is_some())
         .collect();
-    let mut access: FxHashMap<SymId, Access> = FxHashMap::default();
+    let mut access = AccessTable::with_symbols(m.syms.len());
     let mut columns = Vec::new();
     let mut differential = Vec::new();
     let mut col_of_var: Vec<Option<u32>> = vec![None; n_vars];
@@ -474,11 +533,6 @@ pub fn analyze_with_incidence(
             n
         )));
     }
-    // How each symbol is read, dense by symbol index, for the per-row lookups below.
-    let mut access_of: Vec<Option<Access>> = vec![None; m.syms.len()];
-    for (&s, &a) in &access {
-        access_of[s.0 as usize] = Some(a);
-    }
     let mut l1_vars: Vec<st::VarId> = Vec::with_capacity(list_vars.len());
     let mut l1_ptr: Vec<usize> = Vec::with_capacity(rows.len() + 1);
     l1_ptr.push(0);
@@ -494,7 +548,7 @@ pub fn analyze_with_incidence(
         };
         let start = l1_vars.len();
         for &s in syms {
-            match access_of.get(s.0 as usize).copied().flatten() {
+            match access.get(s) {
                 Some(Access::Y(c)) if !differential[c as usize] => l1_vars.push(st::VarId(c)),
                 Some(Access::Yp(c)) => l1_vars.push(st::VarId(c)),
                 _ => {}

@@ -140,8 +140,8 @@ pub fn generate(
         }
     }
     let slot_of = |s: SymId| -> Option<Slot> {
-        if let Some(a) = dae.access.get(&s) {
-            return Some(match *a {
+        if let Some(a) = dae.access.get(s) {
+            return Some(match a {
                 Access::Y(c) => Slot {
                     bank: BANK_Y,
                     index: c,
@@ -174,15 +174,16 @@ pub fn generate(
     // left out).
     let jac = flat
         .arena
-        .jacobian(&residuals, &mut |s| dae.access.contains_key(&s))
+        .jacobian(&residuals, &mut |s| dae.access.contains_key(s))
         .map_err(|e| CompileError::Internal(e.to_string()))?;
     let mut y_entries: Vec<(usize, usize, ExprId)> = Vec::new();
     let mut yp_entries: Vec<(usize, usize, ExprId)> = Vec::new();
     for i in 0..residuals.len() {
         for &(s, d) in jac.row(i) {
-            match dae.access[&s] {
-                Access::Y(c) => y_entries.push((i, c as usize, d)),
-                Access::Yp(c) => yp_entries.push((i, c as usize, d)),
+            match dae.access.get(s) {
+                Some(Access::Y(c)) => y_entries.push((i, c as usize, d)),
+                Some(Access::Yp(c)) => yp_entries.push((i, c as usize, d)),
+                None => unreachable!("the Jacobian is taken over read symbols only"),
             }
         }
     }
@@ -224,7 +225,7 @@ pub fn generate(
         let s = SymId(i as u32);
         let e = match replacement.get(i).copied().flatten() {
             Some(r) => r,
-            None if dae.access.contains_key(&s) => flat.arena.sym(s),
+            None if dae.access.contains_key(s) => flat.arena.sym(s),
             None => continue,
         };
         output_exprs.push(e);
@@ -248,8 +249,8 @@ pub fn generate(
         syms.clear();
         flat.arena.symbols(r, &mut syms);
         for &s in &syms {
-            let a = match dae.access.get(&s) {
-                Some(&a) => a,
+            let a = match dae.access.get(s) {
+                Some(a) => a,
                 None if param_slot.get(s.0 as usize).is_some_and(|&p| p != u32::MAX) => continue,
                 None => {
                     return Err(CompileError::Initialization {

@@ -11,7 +11,6 @@
 //! The solver then sees only states plus the unknowns that really need iteration; every
 //! eliminated variable is reconstructed for output from its expression, exactly.
 
-use rustc_hash::FxHashMap;
 use t2t_expr::{Binary, ExprId, Node, SymId};
 use t2t_structure as st;
 
@@ -127,7 +126,7 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
     let mut map = SymMap::new(m.syms.len());
     let mut solved = Vec::new();
     let mut unknown_sym = vec![false; m.syms.len()];
-    for &s in dae.access.keys() {
+    for s in dae.access.keys() {
         unknown_sym[s.0 as usize] = true;
     }
     let is_unknown_sym = |u: SymId| unknown_sym.get(u.0 as usize).copied().unwrap_or(false);
@@ -245,8 +244,8 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
             differential.push(dae.differential[c]);
         }
     }
-    let mut access = FxHashMap::default();
-    for (&s, &a) in &dae.access {
+    let mut access = crate::analyze::AccessTable::with_symbols(m.syms.len());
+    for (s, a) in dae.access.iter() {
         let mapped = match a {
             Access::Y(c) if keep_col[c as usize] => Some(Access::Y(new_col[c as usize])),
             Access::Yp(c) if keep_col[c as usize] => Some(Access::Yp(new_col[c as usize])),

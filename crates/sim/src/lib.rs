@@ -330,7 +330,7 @@ impl Compiled {
                 let d = arena.diff(res, sym).ok()?;
                 let mut dused = Vec::new();
                 arena.symbols(d, &mut dused);
-                let free_of_unknowns = !dused.iter().any(|u| m.structure.access.contains_key(u));
+                let free_of_unknowns = !dused.iter().any(|u| m.structure.access.contains_key(*u));
                 let solvable = arena.as_const(d) != Some(0.0) && free_of_unknowns;
                 l.push((t2t_structure::VarId(j as u32), solvable));
             }
@@ -357,9 +357,9 @@ impl Compiled {
                 .structure
                 .access
                 .iter()
-                .find(|(_, a)| **a == t2t_compile::Access::Yp(c))
+                .find(|&(_, a)| a == t2t_compile::Access::Yp(c))
             {
-                return *k;
+                return k;
             }
         }
         m.structure.columns[c as usize]
