@@ -234,9 +234,15 @@ pub fn generate(
 
     // Initial equations, rewritten over the kept unknowns.
     let init_roots: Vec<ExprId> = flat.initial_equations.iter().map(|e| e.residual).collect();
-    let init_res: Vec<ExprId> = flat.arena.substitute_many(&init_roots, &mut |s| {
-        replacement.get(s.0 as usize).copied().flatten()
-    });
+    // Without initial equations, skip the traversal: it would grow the arena's traversal buffers
+    // to the (now largest) arena size for nothing.
+    let init_res: Vec<ExprId> = if init_roots.is_empty() {
+        Vec::new()
+    } else {
+        flat.arena.substitute_many(&init_roots, &mut |s| {
+            replacement.get(s.0 as usize).copied().flatten()
+        })
+    };
     let init_origin: Vec<EqOrigin> = flat
         .initial_equations
         .iter()
