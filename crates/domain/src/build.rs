@@ -19,6 +19,8 @@ use t2t_expr::{did_you_mean, Arena, ExprId, ExternalFunction, SymId};
 
 use crate::decl::{ComponentDecl, ParamKind, StateSelect};
 
+mod template;
+
 /// Attributes of a variable.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VarAttrs {
@@ -263,6 +265,11 @@ pub struct Builder<'a> {
     locals: Locals,
     functions: Vec<(String, Arc<dyn ExternalFunction>)>,
     path_arc: Arc<str>,
+    /// The equation templates of the declaration (see [`template`]), found on first use.
+    templates: Option<Rc<RefCell<template::DeclTemplates>>>,
+    /// Set when the sink cannot serve a template (no instance-indexed ports): every equation of
+    /// the instance then takes the slow path directly.
+    templates_off: bool,
 }
 
 /// The local names of one instance (variables and `let_expr` names) with their expressions, in
@@ -275,6 +282,8 @@ struct Locals {
     names: String,
     /// (start, end) of each name in `names`, and its expression.
     entries: Vec<(u32, u32, ExprId)>,
+    /// Buffers of template replays, pooled with the names.
+    scratch: template::Scratch,
 }
 
 impl Locals {
@@ -302,6 +311,21 @@ impl Locals {
                 self.entries.push((start, self.names.len() as u32, e));
             }
         }
+    }
+
+    /// Whether the names are exactly those of [`Locals::signature`]'s `(names, ends)`.
+    fn same_names(&self, names: &str, ends: &[u32]) -> bool {
+        self.names == names
+            && self.entries.len() == ends.len()
+            && self.entries.iter().zip(ends).all(|(e, &end)| e.1 == end)
+    }
+
+    /// The names in order, as the concatenation and the end of each.
+    fn signature(&self) -> (Box<str>, Box<[u32]>) {
+        (
+            self.names.as_str().into(),
+            self.entries.iter().map(|e| e.1).collect(),
+        )
     }
 
     fn names(&self) -> impl Iterator<Item = &str> {
@@ -361,6 +385,8 @@ impl<'a> Builder<'a> {
                 .unwrap_or_default(),
             functions: Vec::new(),
             path_arc: Arc::from(path),
+            templates: None,
+            templates_off: false,
         }
     }
 
@@ -639,6 +665,11 @@ impl<'a> Builder<'a> {
     /// # Errors
     /// On a syntax error or an unknown name.
     pub fn expr(&mut self, text: &str) -> Result<ExprId, BuildError> {
+        if let Some((ops, _)) = self.template(text, false) {
+            if let Some(e) = self.replay(&ops) {
+                return Ok(e);
+            }
+        }
         let wrap = |error| BuildError::Equation {
             text: text.to_string(),
             error,
@@ -662,6 +693,12 @@ impl<'a> Builder<'a> {
         tag: Option<u32>,
         initial: bool,
     ) -> Result<(), BuildError> {
+        if let Some((ops, shared_text)) = self.template(text, true) {
+            if let Some(res) = self.replay(&ops) {
+                self.add_equation(res, shared_text, tag, initial);
+                return Ok(());
+            }
+        }
         let wrap = |error| BuildError::Equation {
             text: text.to_string(),
             error,
@@ -674,9 +711,14 @@ impl<'a> Builder<'a> {
         *self.sink.arena() = arena;
         let (l, r) = rhs.map_err(wrap)?;
         let res = self.arena().sub(l, r);
+        self.add_equation(res, shared_text, tag, initial);
+        Ok(())
+    }
+
+    fn add_equation(&mut self, res: ExprId, text: Arc<str>, tag: Option<u32>, initial: bool) {
         let origin = EqOrigin {
             component: self.path_arc.clone(),
-            text: shared_text,
+            text,
             tag,
         };
         if initial {
@@ -684,7 +726,6 @@ impl<'a> Builder<'a> {
         } else {
             self.sink.equation(res, origin);
         }
-        Ok(())
     }
 
     fn known_names(&self) -> Vec<String> {

@@ -756,8 +756,9 @@ fn der_of(
         })
 }
 
-/// Turns every event relation under `e` into a live (non-event) relation.
-fn strip_events(arena: &mut Arena, e: ExprId) -> ExprId {
+/// Turns every event relation under `e` into a live (non-event) relation (what `noEvent(e)`
+/// lowers to; public so that callers replaying a lowering build the same nodes).
+pub fn strip_events(arena: &mut Arena, e: ExprId) -> ExprId {
     use crate::arena::Node;
     let order = arena.reachable(&[e]);
     let mut map = rustc_hash::FxHashMap::default();
