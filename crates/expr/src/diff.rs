@@ -509,17 +509,43 @@ impl Arena {
         cache: &mut BinaryCache,
     ) -> ExprId {
         let zero = self.zero();
+        // `x + 0`, `0 + x` and `x - 0` of a non-constant `x` fold to `x`, and `0 * x` of a
+        // non-constant `x` to 0, in the constructors; these shortcuts return the same ids without
+        // the call (and without reading the other operand's node). A constant operand goes
+        // through the constructor, which folds it.
+        let plus = |ar: &mut Self, x: ExprId, y: ExprId| {
+            if x == zero && ar.as_const(y).is_none() {
+                y
+            } else if y == zero && ar.as_const(x).is_none() {
+                x
+            } else {
+                ar.add(x, y)
+            }
+        };
         match op {
-            Binary::Add => self.add(da, db),
-            Binary::Sub => self.sub(da, db),
+            Binary::Add => plus(self, da, db),
+            Binary::Sub => {
+                if db == zero && self.as_const(da).is_none() {
+                    da
+                } else {
+                    self.sub(da, db)
+                }
+            }
             Binary::Mul => {
-                let t1 = self.mul(da, b);
-                let t2 = self.mul(a, db);
-                self.add(t1, t2)
+                // A Mul node has at most one constant operand, and with `da` (`db`) zero `b` (`a`)
+                // is not that one: some partial of the node's operands is nonzero.
+                let t1 = if da == zero { zero } else { self.mul(da, b) };
+                let t2 = if db == zero { zero } else { self.mul(a, db) };
+                plus(self, t1, t2)
             }
             Binary::Div => {
-                let t = self.mul(n, db);
-                let num = self.sub(da, t);
+                // `n` (the quotient itself) is not a constant.
+                let t = if db == zero { zero } else { self.mul(n, db) };
+                let num = if t == zero && self.as_const(da).is_none() {
+                    da
+                } else {
+                    self.sub(da, t)
+                };
                 self.div(num, b)
             }
             Binary::Pow => {
