@@ -89,7 +89,10 @@ fn dump(name: &str, net: &t2t_netlist::Netlist, reg: &t2t_domain::Registry) -> S
         let _ = writeln!(
             out,
             "sym {i} {} {:?} {:?} {:?}",
-            s.name, s.role, s.attrs, s.der
+            m.names.get(i).unwrap_or(""),
+            s.role,
+            s.attrs,
+            s.der
         );
     }
     let show = |e| m.arena.display(e, &|s| m.name_of(s));

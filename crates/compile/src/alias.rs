@@ -84,14 +84,15 @@ type Score = (
 
 fn score(m: &FlatModel, is_port: &[bool], s: usize) -> Score {
     let info = &m.syms[s];
+    let name = m.name(SymId(s as u32));
     let is_port_or_stream =
-        is_port.get(s).copied().unwrap_or(false) || info.name.starts_with("inStream(");
+        is_port.get(s).copied().unwrap_or(false) || name.starts_with("inStream(");
     (
         u8::from(info.der.is_some()),
         u8::from(info.attrs.fixed),
         info.attrs.state_select as u8,
         u8::from(!is_port_or_stream),
-        std::cmp::Reverse(info.name.len()),
+        std::cmp::Reverse(name.len()),
         std::cmp::Reverse(s),
     )
 }
@@ -384,7 +385,7 @@ fn round(
                 if rep.fixed {
                     let rs = rep.start.unwrap_or(0.0);
                     if (rs - s * st).abs() > 1e-12 * rs.abs().max(1.0) {
-                        let names = vec![m.syms[a].name.clone(), m.syms[r].name.clone()];
+                        let names = vec![m.name_of(SymId(a as u32)), m.name_of(SymId(r as u32))];
                         return Err(CompileError::Initialization {
                             message: format!(
                                 "`{}` and `{}` are the same variable{} but have different fixed start values ({} and {})",
@@ -600,7 +601,7 @@ mod tests {
     use t2t_domain::VarAttrs;
 
     fn var(m: &mut FlatModel, name: &str) -> ExprId {
-        let s = m.add_sym(name.into(), Role::Variable, VarAttrs::new(""));
+        let s = m.add_sym(name, Role::Variable, VarAttrs::new(""));
         m.arena.sym(s)
     }
 
@@ -626,11 +627,7 @@ mod tests {
     fn known_is_free_of_unknowns_time_and_relations() {
         let mut m = FlatModel::default();
         let x = var(&mut m, "x");
-        let k = m.add_sym(
-            "k".into(),
-            Role::Parameter { value: 2.0 },
-            VarAttrs::new(""),
-        );
+        let k = m.add_sym("k", Role::Parameter { value: 2.0 }, VarAttrs::new(""));
         let k = m.arena.sym(k);
         let two = m.arena.constant(2.0);
         let kk = m.arena.mul(k, two);

@@ -217,8 +217,8 @@ pub fn generate(
     for i in 0..flat.syms.len() {
         let info = &flat.syms[i];
         if !matches!(info.role, Role::Variable)
-            || info.name.starts_with("inStream(")
-            || info.name.starts_with("aux")
+            || flat.name(SymId(i as u32)).starts_with("inStream(")
+            || flat.name(SymId(i as u32)).starts_with("aux")
         {
             continue;
         }

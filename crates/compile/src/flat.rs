@@ -30,11 +30,9 @@ pub enum Role {
     },
 }
 
-/// A symbol of the flat model.
+/// A symbol of the flat model (its name is [`FlatModel::name`]).
 #[derive(Clone, Debug)]
 pub struct SymInfo {
-    /// Full netlist path (`C1.v`, `der(C1.v)`).
-    pub name: String,
     /// Meaning.
     pub role: Role,
     /// Attributes (unit, start, nominal...), shared between symbols with equal attributes (every
@@ -43,6 +41,53 @@ pub struct SymInfo {
     pub attrs: Arc<VarAttrs>,
     /// The derivative symbol, once one was created.
     pub der: Option<SymId>,
+}
+
+/// The names of all symbols (full netlist paths, `C1.v`, `der(C1.v)`), back to back in one
+/// string: a model with millions of symbols would otherwise hold millions of small allocations.
+#[derive(Clone, Debug, Default)]
+pub struct SymNames {
+    text: String,
+    /// One past the last byte of each name in `text`.
+    ends: Vec<usize>,
+}
+
+impl SymNames {
+    /// Number of names.
+    pub fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.ends.is_empty()
+    }
+
+    /// Name `i`, if there is one.
+    pub fn get(&self, i: usize) -> Option<&str> {
+        let end = *self.ends.get(i)?;
+        let start = if i == 0 { 0 } else { self.ends[i - 1] };
+        Some(&self.text[start..end])
+    }
+
+    /// Appends a name made of `parts`.
+    fn push(&mut self, parts: &[&str]) {
+        for p in parts {
+            self.text.push_str(p);
+        }
+        self.ends.push(self.text.len());
+    }
+
+    /// Room for `names` more names of about `bytes_each` bytes.
+    fn reserve(&mut self, names: usize, bytes_each: usize) {
+        self.ends.reserve(names);
+        self.text.reserve(names.saturating_mul(bytes_each));
+    }
+
+    /// Every name, in symbol order.
+    pub fn iter(&self) -> impl Iterator<Item = &str> + '_ {
+        (0..self.len()).filter_map(|i| self.get(i))
+    }
 }
 
 /// An equation `residual = 0` with its origin.
@@ -86,6 +131,8 @@ pub struct FlatModel {
     pub arena: Arena,
     /// Symbols, indexed by [`SymId`].
     pub syms: Vec<SymInfo>,
+    /// Their names, indexed by [`SymId`] (see [`FlatModel::name`]).
+    pub names: SymNames,
     /// Equations.
     pub equations: Vec<FlatEquation>,
     /// Initial equations.
@@ -286,26 +333,42 @@ impl FlatModel {
 
     /// The symbol named `name`.
     pub fn find(&self, name: &str) -> Option<SymId> {
-        self.syms
+        self.names
             .iter()
-            .position(|s| s.name == name)
+            .position(|n| n == name)
             .map(|i| SymId(i as u32))
     }
 
+    /// The full name of a symbol (`""` for an id that is not one).
+    pub fn name(&self, s: SymId) -> &str {
+        self.names.get(s.0 as usize).unwrap_or("")
+    }
+
     /// Creates a symbol.
-    pub fn add_sym(&mut self, name: String, role: Role, attrs: VarAttrs) -> SymId {
+    pub fn add_sym(&mut self, name: impl AsRef<str>, role: Role, attrs: VarAttrs) -> SymId {
         self.add_sym_shared(name, role, Arc::new(attrs))
     }
 
     /// Creates a symbol whose attributes are shared with others.
-    pub fn add_sym_shared(&mut self, name: String, role: Role, attrs: Arc<VarAttrs>) -> SymId {
+    pub fn add_sym_shared(
+        &mut self,
+        name: impl AsRef<str>,
+        role: Role,
+        attrs: Arc<VarAttrs>,
+    ) -> SymId {
+        self.add_sym_parts(&[name.as_ref()], role, attrs)
+    }
+
+    /// [`FlatModel::add_sym_shared`] with the name given as the concatenation of `parts` (no
+    /// string is built for it).
+    pub fn add_sym_parts(&mut self, parts: &[&str], role: Role, attrs: Arc<VarAttrs>) -> SymId {
         let id = SymId(self.syms.len() as u32);
         self.syms.push(SymInfo {
-            name,
             role,
             attrs,
             der: None,
         });
+        self.names.push(parts);
         id
     }
 
@@ -317,7 +380,7 @@ impl FlatModel {
         let base = &self.syms[s.0 as usize];
         let mut attrs = VarAttrs::new(&format!("{}/s", base.attrs.unit));
         attrs.nominal = base.attrs.nominal;
-        let name = format!("der({})", base.name);
+        let name = format!("der({})", self.name(s));
         let d = self.add_sym(name, Role::Derivative { of: s }, attrs);
         self.syms[s.0 as usize].der = Some(d);
         d
@@ -385,9 +448,9 @@ impl FlatModel {
 
     /// Printable name of a symbol.
     pub fn name_of(&self, s: SymId) -> String {
-        self.syms
+        self.names
             .get(s.0 as usize)
-            .map_or_else(|| format!("sym{}", s.0), |i| i.name.clone())
+            .map_or_else(|| format!("sym{}", s.0), str::to_string)
     }
 
     /// Formats an expression with symbol names.
@@ -528,6 +591,7 @@ impl Flattener {
         // gas orifice ~90 nodes): reserved but untouched pages are never faulted in.
         f.model.arena.reserve_nodes(components.saturating_mul(32));
         f.model.syms.reserve(components.saturating_mul(8));
+        f.model.names.reserve(components.saturating_mul(8), 20);
         f.model.equations.reserve(components.saturating_mul(4));
         f
     }
@@ -566,7 +630,7 @@ impl Flattener {
             .start(value)
             .nominal(value.abs().max(1e-12))
             .doc("free (trimmed) parameter");
-        let s = self.model.add_sym(path.to_string(), Role::Variable, attrs);
+        let s = self.model.add_sym(path, Role::Variable, attrs);
         let d = self.model.der_sym(s);
         let de = self.sym_exprs.expr(&mut self.model.arena, d);
         self.model.equations.push(FlatEquation {
@@ -613,14 +677,11 @@ impl Flattener {
             let variables = p.domain.variables();
             let mut vars = Vec::with_capacity(variables.len());
             for (v, attrs) in variables.iter().zip(templates) {
-                let mut name = String::with_capacity(port_path.len() + 1 + v.name.len());
-                name.push_str(&port_path);
-                name.push('.');
-                name.push_str(v.name);
-                vars.push(
-                    self.model
-                        .add_sym_shared(name, Role::Variable, attrs.clone()),
-                );
+                vars.push(self.model.add_sym_parts(
+                    &[&port_path, ".", v.name],
+                    Role::Variable,
+                    attrs.clone(),
+                ));
             }
             let has_streams = variables.iter().any(|v| v.kind == VarKind::Stream);
             let n = if has_streams { vars.len() } else { 0 };

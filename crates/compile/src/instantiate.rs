@@ -458,7 +458,7 @@ fn add_initial_equations(
         .iter()
         .enumerate()
         .filter(|(_, s)| !matches!(s.role, Role::Derivative { .. }))
-        .map(|(i, s)| (s.name.clone(), SymId(i as u32)))
+        .map(|(i, _)| (m.name(SymId(i as u32)).to_string(), SymId(i as u32)))
         .collect();
     for (prefix, eq) in eqs {
         let res = parse::parse_equation(&eq.text).and_then(|ast| {
@@ -506,12 +506,12 @@ fn value_kind_name(v: &Value) -> &'static str {
 
 impl Ctx<'_> {
     fn known_paths(&self) -> Vec<String> {
-        self.flat
-            .model()
-            .syms
+        let m = self.flat.model();
+        m.syms
             .iter()
-            .filter(|s| matches!(s.role, Role::Parameter { .. }))
-            .map(|s| s.name.clone())
+            .enumerate()
+            .filter(|(_, s)| matches!(s.role, Role::Parameter { .. }))
+            .map(|(i, _)| m.name(SymId(i as u32)).to_string())
             .chain(self.index.model_params.keys().cloned())
             .collect()
     }
@@ -1012,9 +1012,9 @@ impl Ctx<'_> {
         if c.start.is_empty() {
             return true;
         }
-        let known: Vec<&str> = self.flat.model().syms[first_sym..]
-            .iter()
-            .filter_map(|s| s.name.strip_prefix(path)?.strip_prefix('.'))
+        let names = &self.flat.model().names;
+        let known: Vec<&str> = (first_sym..names.len())
+            .filter_map(|i| names.get(i)?.strip_prefix(path)?.strip_prefix('.'))
             .collect();
         for b in &c.start {
             if !known.iter().any(|k| *k == b.name.value) {
