@@ -78,6 +78,18 @@ impl SymNames {
         self.ends.push(self.text.len());
     }
 
+    /// Appends `prefix`, name `i` and `suffix` as a new name (`der(x)` from `x`).
+    fn push_around(&mut self, prefix: &str, i: usize, suffix: &str) {
+        let end = self.ends.get(i).copied().unwrap_or(0);
+        let start = if i == 0 { 0 } else { self.ends[i - 1] };
+        // A copy of the base name (String::extend_from_within needs a newer Rust than ours).
+        let base = self.text[start..end].to_owned();
+        self.text.push_str(prefix);
+        self.text.push_str(&base);
+        self.text.push_str(suffix);
+        self.ends.push(self.text.len());
+    }
+
     /// Room for `names` more names of about `bytes_each` bytes.
     fn reserve(&mut self, names: usize, bytes_each: usize) {
         self.ends.reserve(names);
@@ -380,8 +392,13 @@ impl FlatModel {
         let base = &self.syms[s.0 as usize];
         let mut attrs = VarAttrs::new(&format!("{}/s", base.attrs.unit));
         attrs.nominal = base.attrs.nominal;
-        let name = format!("der({})", self.name(s));
-        let d = self.add_sym(name, Role::Derivative { of: s }, attrs);
+        let d = SymId(self.syms.len() as u32);
+        self.syms.push(SymInfo {
+            role: Role::Derivative { of: s },
+            attrs: Arc::new(attrs),
+            der: None,
+        });
+        self.names.push_around("der(", s.0 as usize, ")");
         self.syms[s.0 as usize].der = Some(d);
         d
     }
@@ -558,11 +575,19 @@ impl Sink for InstanceSink<'_> {
         let s = match p.in_stream[var] {
             Some(s) => s,
             None => {
-                let (path, base) = (&p.path, p.vars[var]);
-                let name = format!("inStream({path}.{})", p.domain.variables()[var].name);
-                let attrs = self.model.syms[base.0 as usize].attrs.clone();
-                let s = self.model.add_sym_shared(name, Role::Variable, attrs);
-                self.model.ports[self.first_port + port].in_stream[var] = Some(s);
+                // The name is written straight into the name table from the port's path.
+                let model = &mut *self.model;
+                let p = &model.ports[self.first_port + port];
+                let base = p.vars[var];
+                let s = SymId(model.syms.len() as u32);
+                model.syms.push(SymInfo {
+                    role: Role::Variable,
+                    attrs: model.syms[base.0 as usize].attrs.clone(),
+                    der: None,
+                });
+                let vname = p.domain.variables()[var].name;
+                model.names.push(&["inStream(", &p.path, ".", vname, ")"]);
+                model.ports[self.first_port + port].in_stream[var] = Some(s);
                 s
             }
         };
