@@ -279,9 +279,11 @@ pub fn generate(
         }
     }
 
-    // Every expression is built; the programs only read the arena. The Jacobian program (usually
-    // the largest) compiles on a second thread while this one compiles the rest, in the order
-    // their errors were reported before.
+    // Every expression is built and the programs only read the arena: its traversal buffers
+    // (8 bytes per node) would otherwise stay allocated through the compilation's peak.
+    flat.arena.release_scratch();
+    // The Jacobian program (usually the largest) compiles on a second thread while this one
+    // compiles the rest, in the order their errors were reported before.
     let [residual, jacobian, indicators, outputs, init_residual, init_jacobian] = {
         let arena = &flat.arena;
         let relations = &relations;

@@ -347,6 +347,13 @@ impl Arena {
         self.nodes.reserve(additional);
     }
 
+    /// Frees the traversal buffers the arena keeps between queries (about 8 bytes per node once
+    /// a query has visited the whole arena); the next query that needs them makes them again.
+    /// Worth calling before a long phase that only reads the arena, such as compiling programs.
+    pub fn release_scratch(&mut self) {
+        self.scratch.clear_mut();
+    }
+
     /// Number of nodes.
     pub fn len(&self) -> usize {
         self.nodes.len()

@@ -130,6 +130,14 @@ impl ScratchPool {
             .push(s);
     }
 
+    /// Drops every pooled scratch (without locking).
+    pub(crate) fn clear_mut(&mut self) {
+        self.0
+            .get_mut()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clear();
+    }
+
     /// [`ScratchPool::give`] without locking.
     pub(crate) fn give_mut(&mut self, s: Scratch) {
         self.0
