@@ -280,8 +280,10 @@ pub fn generate(
     }
 
     // Every expression is built and the programs only read the arena: its traversal buffers
-    // (8 bytes per node) would otherwise stay allocated through the compilation's peak.
+    // (8 bytes per node) and hash-consing table (8 to 16) would otherwise stay allocated through
+    // the compilation's peak. A later query or new node makes them again.
     flat.arena.release_scratch();
+    flat.arena.release_interning();
     // The Jacobian program (usually the largest) compiles on a second thread while this one
     // compiles the rest, in the order their errors were reported before.
     let [residual, jacobian, indicators, outputs, init_residual, init_jacobian] = {

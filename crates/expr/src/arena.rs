@@ -187,6 +187,8 @@ struct InternTable {
     len: usize,
     /// `64 - log2(slots.len())`: the position of a hash is the top bits of its Fibonacci spread.
     shift: u32,
+    /// Dropped by [`Arena::release_interning`]: rebuilt from the nodes before the next lookup.
+    released: bool,
 }
 
 impl InternTable {
@@ -197,11 +199,17 @@ impl InternTable {
 
     /// Makes room for one more entry (keeps the load at most 3/4), so that a slot returned by
     /// [`InternTable::find`] stays valid for [`InternTable::insert_at`].
-    #[inline]
+    #[cfg(test)]
     fn reserve_one(&mut self) {
-        if (self.len + 1) * 4 > self.slots.len() * 3 {
+        if self.is_full() {
             self.grow();
         }
+    }
+
+    /// Whether one more entry would load the table beyond 3/4.
+    #[inline]
+    fn is_full(&self) -> bool {
+        (self.len + 1) * 4 > self.slots.len() * 3
     }
 
     #[cold]
@@ -243,6 +251,38 @@ impl InternTable {
             }
             i = (i + 1) & mask;
         }
+    }
+
+    /// A table holding every interned node of `nodes` (all but symbols, which are indexed
+    /// separately), sized for the load [`InternTable::reserve_one`] keeps.
+    fn rebuild(nodes: &[Node], args: &[ExprId], min_cap: usize) -> Self {
+        let entries = nodes.iter().filter(|n| !matches!(n, Node::Sym(_))).count();
+        let mut cap = min_cap.max(1024).next_power_of_two();
+        while (entries + 1) * 4 > cap * 3 {
+            cap *= 2;
+        }
+        let mut t = InternTable {
+            slots: vec![0; cap],
+            len: 0,
+            shift: 64 - cap.trailing_zeros(),
+            released: false,
+        };
+        let mask = cap - 1;
+        for (id, node) in nodes.iter().enumerate() {
+            let h = match *node {
+                Node::Sym(_) => continue,
+                Node::Call { start, len, .. } => {
+                    short_hash(node, &args[start as usize..(start + len) as usize])
+                }
+                _ => short_hash(node, &[]),
+            };
+            let mut i = t.home(h);
+            while t.slots[i] != 0 {
+                i = (i + 1) & mask;
+            }
+            t.insert_at(i, h, id as u32);
+        }
+        t
     }
 
     /// Stores `id` with hash `h` in the empty `slot` found by [`InternTable::find`].
@@ -347,6 +387,48 @@ impl Arena {
         self.nodes.reserve(additional);
     }
 
+    /// Frees the hash-consing table (8 to 16 bytes per node): for a phase that only reads the
+    /// arena, such as compiling programs, or a finished model. Nothing else changes; the next
+    /// node built rebuilds the table from the nodes first (one pass over the arena), so the
+    /// arena stays fully hash-consed.
+    pub fn release_interning(&mut self) {
+        self.interned = InternTable {
+            released: true,
+            ..InternTable::default()
+        };
+    }
+
+    /// Room for one more entry in the hash-consing table (rebuilding a released table first), so
+    /// that a slot found by [`InternTable::find`] stays valid for [`InternTable::insert_at`].
+    #[inline]
+    fn reserve_intern(&mut self) {
+        if self.interned.released {
+            self.rebuild_interning(0);
+        }
+        if self.interned.is_full() {
+            self.grow_interning();
+        }
+    }
+
+    #[cold]
+    fn rebuild_interning(&mut self, min_cap: usize) {
+        self.interned = InternTable::rebuild(&self.nodes, &self.args, min_cap);
+    }
+
+    /// Doubles the table. A large one is freed first and rebuilt from the nodes: growing by
+    /// copying holds the old and the new table at once (1.5 times the new one), and a large
+    /// table grows when the model is near its peak memory.
+    #[cold]
+    fn grow_interning(&mut self) {
+        let cap = self.interned.slots.len() * 2;
+        if cap >= 1 << 21 {
+            self.interned = InternTable::default();
+            self.rebuild_interning(cap);
+        } else {
+            self.interned.grow();
+        }
+    }
+
     /// Frees the traversal buffers the arena keeps between queries (about 8 bytes per node once
     /// a query has visited the whole arena); the next query that needs them makes them again.
     /// Worth calling before a long phase that only reads the arena, such as compiling programs.
@@ -413,7 +495,7 @@ impl Arena {
     fn intern(&mut self, node: Node) -> ExprId {
         debug_assert!(!matches!(node, Node::Call { .. } | Node::Sym(_)));
         let h = short_hash(&node, &[]);
-        self.interned.reserve_one();
+        self.reserve_intern();
         let nodes = &self.nodes;
         match self.interned.find(h, |id| nodes[id as usize] == node) {
             Ok(id) => ExprId(id),
@@ -530,7 +612,7 @@ impl Arena {
             len,
         };
         let h = short_hash(&probe, args);
-        self.interned.reserve_one();
+        self.reserve_intern();
         let nodes = &self.nodes;
         let pool = &self.args;
         let same = |id: u32| match nodes[id as usize] {
@@ -1047,6 +1129,51 @@ pub fn pow(a: f64, b: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn large_tables_grow_by_rebuilding_and_keep_every_node() {
+        // Past 2^21 slots the table grows by a rebuild from the nodes.
+        let mut ar = Arena::new();
+        let ids: Vec<ExprId> = (0..1_700_000)
+            .map(|k| ar.constant(k as f64 + 0.5))
+            .collect();
+        assert!(ar.interned.slots.len() >= 1 << 21);
+        let n = ar.len();
+        for (k, &id) in ids.iter().enumerate() {
+            assert_eq!(ar.constant(k as f64 + 0.5), id);
+        }
+        assert_eq!(ar.len(), n);
+        assert!(ar.interned.len * 4 <= ar.interned.slots.len() * 3);
+    }
+
+    #[test]
+    fn a_released_table_is_rebuilt_and_keeps_hash_consing() {
+        let mut ar = Arena::new();
+        let (x, y) = (ar.sym(SymId(0)), ar.sym(SymId(1)));
+        let f: Arc<dyn ExternalFunction> = Arc::new(crate::FnExternal::new(
+            "t.f",
+            2,
+            |a| a[0] * a[1],
+            vec![None, None],
+        ));
+        let build = |ar: &mut Arena| {
+            let s = ar.add(x, y);
+            let c = ar.call(f.clone(), &[s, x]).unwrap();
+            let e = ar.unary(Unary::Sin, c);
+            (s, c, ar.mul(e, y))
+        };
+        let first = build(&mut ar);
+        let n = ar.len();
+        ar.release_interning();
+        assert_eq!(build(&mut ar), first, "same nodes after the release");
+        assert_eq!(ar.len(), n, "nothing duplicated");
+        let z = ar.sym(SymId(2));
+        let new = ar.add(first.2, z);
+        assert_eq!(ar.len(), n + 2);
+        ar.release_interning();
+        assert_eq!(ar.add(first.2, z), new);
+        assert_eq!(ar.len(), n + 2);
+    }
 
     #[test]
     fn hash_consing_shares_and_orders_commutative_operands() {
