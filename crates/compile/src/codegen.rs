@@ -172,6 +172,9 @@ pub fn generate(
     // sweep over the union of the residuals, so subexpressions shared by several rows are
     // differentiated once (the same expressions as `diff` per entry; constant-zero partials are
     // left out).
+    // The sweep marks nodes in its own bitsets: the traversal buffers the earlier stages left in
+    // the arena (8 bytes per node) are dead weight at the sweep, which is the compile's peak.
+    flat.arena.release_scratch();
     let jac = flat
         .arena
         .jacobian(&residuals, &mut |s| dae.access.contains_key(s))
