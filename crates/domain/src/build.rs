@@ -885,7 +885,23 @@ impl Resolver for Builder<'_> {
             };
             return Some(r);
         }
-        let f = self.functions.iter().find(|(n, _)| n == name)?.1.clone();
+        let Some(f) = self
+            .functions
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, f)| f.clone())
+        else {
+            // An unknown name close to one of the component's functions is a typo of it (the
+            // built-ins' own "did you mean" only knows the built-ins).
+            if parse::is_builtin_function(name) {
+                return None;
+            }
+            let close =
+                t2t_expr::did_you_mean(name, self.functions.iter().map(|(n, _)| n.as_str()))?;
+            return Some(Err(format!(
+                "unknown function `{name}`; did you mean `{close}`?"
+            )));
+        };
         // Checked here so the message names the function as the equation calls it (the
         // function's own name may be qualified, e.g. by its file).
         if args.len() != f.arity() {
