@@ -96,23 +96,11 @@ fn dump(name: &str, net: &t2t_netlist::Netlist, reg: &t2t_domain::Registry) -> S
         );
     }
     let show = |e| m.arena.display(e, &|s| m.name_of(s));
-    for e in &m.equations {
-        let _ = writeln!(
-            out,
-            "eq {:?} {:?} | {}",
-            e.residual,
-            e.origin,
-            show(e.residual)
-        );
-    }
-    for e in &m.initial_equations {
-        let _ = writeln!(
-            out,
-            "ieq {:?} {:?} | {}",
-            e.residual,
-            e.origin,
-            show(e.residual)
-        );
+    for (tag, eqs) in [("eq", &m.equations), ("ieq", &m.initial_equations)] {
+        for e in eqs {
+            let (r, o) = (e.residual, &e.origin);
+            let _ = writeln!(out, "{tag} {r:?} {o:?} | {}", show(r));
+        }
     }
     for c in &m.connection_aliases {
         let _ = writeln!(out, "calias {c:?} | {}", m.connection_text(c.text));

@@ -279,29 +279,27 @@ fn round(
     let mut ever_bound: Vec<usize> = Vec::new();
     let mut n_aliases = 0;
     let mut n_constants = 0;
-    // The residuals, then the connection aliases (which come after every equation), as patterns;
-    // `None` for a connection alias that is not to be examined.
+    // The residuals, then the connection aliases (which come after every equation): `Ok(i)` is
+    // residual `i`, `Err(k)` connection alias `k`.
     let zero = m.arena.zero();
-    let patterns = examine
+    let sources = examine
         .iter()
-        .map(|&i| (Some(i), None))
-        .chain((0..connection_aliases.len()).map(|k| (None, Some(k))));
-    for (at, conn) in patterns {
-        let p = match (at, conn) {
-            (Some(i), _) => pattern(m, &mut ctx.known, residuals[i]),
-            (None, Some(k)) => {
+        .map(|&i| Ok(i))
+        .chain((0..connection_aliases.len()).map(Err));
+    for source in sources {
+        let p = match source {
+            Ok(i) => pattern(m, &mut ctx.known, residuals[i]),
+            Err(k) => {
                 let c = &connection_aliases[k];
                 Some(match c.b {
                     Some(b) => Pattern::Pair(c.a, if c.negate { -1.0 } else { 1.0 }, b),
                     None => Pattern::Const(c.a, zero),
                 })
             }
-            (None, None) => None,
         };
-        let consume = |removed: &mut Vec<bool>, used: &mut Vec<bool>| match (at, conn) {
-            (Some(i), _) => removed[i] = true,
-            (None, Some(k)) => used[k] = true,
-            (None, None) => {}
+        let consume = |removed: &mut Vec<bool>, used: &mut Vec<bool>| match source {
+            Ok(i) => removed[i] = true,
+            Err(k) => used[k] = true,
         };
         match p {
             Some(Pattern::Pair(a, s, b)) => {

@@ -902,19 +902,7 @@ impl Resolver for Builder<'_> {
                 "unknown function `{name}`; did you mean `{close}`?"
             )));
         };
-        // Checked here so the message names the function as the equation calls it (the
-        // function's own name may be qualified, e.g. by its file).
-        if args.len() != f.arity() {
-            return Some(Err(t2t_expr::arity_message(name, f.arity(), args.len())));
-        }
-        let mut v = Vec::with_capacity(args.len());
-        for a in args {
-            match parse::lower(arena, a, self) {
-                Ok(e) => v.push(e),
-                Err(e) => return Some(Err(e.message)),
-            }
-        }
-        Some(arena.call(f, &v))
+        Some(parse::lower_call(arena, name, f, args, self))
     }
 }
 

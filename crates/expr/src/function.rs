@@ -120,23 +120,8 @@ impl Resolver for Scope<'_> {
         args: &[parse::Ast],
     ) -> Option<Result<ExprId, String>> {
         let f = self.functions.iter().find(|(n, _)| *n == name)?.1.clone();
-        if args.len() != f.arity() {
-            return Some(Err(arity_message(name, f.arity(), args.len())));
-        }
-        let mut v = Vec::with_capacity(args.len());
-        for a in args {
-            match parse::lower(arena, a, self) {
-                Ok(e) => v.push(e),
-                Err(e) => return Some(Err(e.message)),
-            }
-        }
-        Some(arena.call(f, &v))
+        Some(parse::lower_call(arena, name, f, args, self))
     }
-}
-
-/// The message for a call of function `name` (as the caller wrote it) with `got` arguments.
-pub fn arity_message(name: &str, arity: usize, got: usize) -> String {
-    format!("function `{name}` takes {arity} argument(s), got {got}")
 }
 
 thread_local! {

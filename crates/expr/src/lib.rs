@@ -29,7 +29,7 @@ pub use arena::{
 };
 pub use diff::{DiffError, SparseJacobian};
 pub use external::{max_partial_error, ExternalFunction, FnExternal};
-pub use function::{arity_message, ExprFunction, FunctionError};
+pub use function::{ExprFunction, FunctionError};
 pub use program::{EvalContext, Program, ProgramError, RelationTable, Slot, Workspace};
 pub use table::{Extrapolation, Table1D, Table2D, TableError};
 

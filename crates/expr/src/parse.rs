@@ -20,7 +20,10 @@
 //! hypot noEvent regRoot regSquare`. Every syntax node carries its byte [`Span`] in the source text, so
 //! errors point at line:col.
 
+use std::sync::Arc;
+
 use crate::arena::{Arena, Binary, ExprId, RelOp, SymId, Unary};
+use crate::external::ExternalFunction;
 
 /// A byte range in the parsed text.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
@@ -634,6 +637,33 @@ pub fn lower(arena: &mut Arena, ast: &Ast, res: &mut dyn Resolver) -> Result<Exp
             lower_builtin(arena, name, args, sp, res)?
         }
     })
+}
+
+/// `name(args...)` as a call of `f`: the arguments lowered through `res`, the arity checked with a
+/// message that names the function as the text calls it (`f`'s own name may be qualified, e.g.
+/// by its file). For [`Resolver::call`] implementations that call registered functions.
+///
+/// # Errors
+/// A wrong number of arguments, or an argument that does not lower.
+pub fn lower_call(
+    arena: &mut Arena,
+    name: &str,
+    f: Arc<dyn ExternalFunction>,
+    args: &[Ast],
+    res: &mut dyn Resolver,
+) -> Result<ExprId, String> {
+    if args.len() != f.arity() {
+        return Err(format!(
+            "function `{name}` takes {} argument(s), got {}",
+            f.arity(),
+            args.len()
+        ));
+    }
+    let mut v = Vec::with_capacity(args.len());
+    for a in args {
+        v.push(lower(arena, a, res).map_err(|e| e.message)?);
+    }
+    arena.call(f, &v)
 }
 
 /// Whether `name` is a built-in function of the equation syntax (user functions may not take

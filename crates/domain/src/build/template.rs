@@ -286,12 +286,7 @@ impl Builder<'_> {
             return Some(Op::Param(u32::try_from(i).ok()?));
         }
         let (port, var) = path.rsplit_once('.')?;
-        let pi = self.decl.ports.iter().position(|p| p.name == port)?;
-        let k = self.decl.ports[pi]
-            .domain
-            .variables()
-            .iter()
-            .position(|v| v.name == var)?;
+        let (pi, k) = self.port_indices(port, var)?;
         Some(Op::PortVar(u32::try_from(pi).ok()?, u32::try_from(k).ok()?))
     }
 
