@@ -175,73 +175,198 @@ impl Node {
     }
 }
 
-/// The intern table: open addressing with linear probing over one array of `(hash, id)` words.
+/// Log2 of the number of ids per segment of the [`Interner`].
+const SEGMENT_BITS: u32 = 14;
+
+/// Log2 of the smallest table.
+const MIN_TABLE_BITS: u32 = 10;
+
+/// One segment's table: open addressing with linear probing over `cap` consecutive words of the
+/// [`Interner`]'s slot array, from `start`.
 ///
-/// A slot is `hash32 << 32 | (id + 1)`, or 0 when empty. Probing reads consecutive words of one
-/// array, so a lookup usually touches one cache line of the table (plus the node it finds), where
-/// a split control-byte/slot table touches two; growing never reads `nodes`, the stored hash gives
-/// each entry's new position.
-#[derive(Clone, Default)]
-struct InternTable {
-    slots: Vec<u64>,
+/// A slot is `hash32 << 32 | (id + 1)`, or 0 when empty. Probing reads consecutive words, so a
+/// lookup usually touches one cache line of the table (plus the node it finds); growing never
+/// reads `nodes`, the stored hash gives each entry's new position.
+#[derive(Clone, Copy)]
+struct Table {
+    start: usize,
     len: usize,
-    /// `64 - log2(slots.len())`: the position of a hash is the top bits of its Fibonacci spread.
+    /// `64 - log2(capacity)`: the position of a hash is the top bits of its Fibonacci spread.
     shift: u32,
-    /// Dropped by [`Arena::release_interning`]: rebuilt from the nodes before the next lookup.
-    released: bool,
 }
 
-impl InternTable {
+impl Table {
     #[inline]
-    fn home(&self, h: u32) -> usize {
-        (u64::from(h).wrapping_mul(0x9e37_79b9_7f4a_7c15) >> self.shift) as usize
+    fn cap(self) -> usize {
+        1 << (64 - self.shift)
     }
 
-    /// Makes room for one more entry (keeps the load at most 3/4), so that a slot returned by
-    /// [`InternTable::find`] stays valid for [`InternTable::insert_at`].
-    #[cfg(test)]
-    fn reserve_one(&mut self) {
-        if self.is_full() {
-            self.grow();
-        }
+    /// The position of hash `h` in the table, relative to its start.
+    #[inline]
+    fn home(self, h: u32) -> usize {
+        (u64::from(h).wrapping_mul(0x9e37_79b9_7f4a_7c15) >> self.shift) as usize
     }
 
     /// Whether one more entry would load the table beyond 3/4.
     #[inline]
-    fn is_full(&self) -> bool {
-        (self.len + 1) * 4 > self.slots.len() * 3
+    fn is_full(self) -> bool {
+        (self.len + 1) * 4 > self.cap() * 3
     }
+}
 
-    #[cold]
-    fn grow(&mut self) {
-        let cap = (self.slots.len() * 2).max(1024);
-        let old = std::mem::replace(&mut self.slots, vec![0; cap]);
-        self.shift = 64 - cap.trailing_zeros();
-        let mask = cap - 1;
-        for s in old {
-            if s != 0 {
-                let mut i = self.home((s >> 32) as u32);
-                while self.slots[i] != 0 {
-                    i = (i + 1) & mask;
-                }
-                self.slots[i] = s;
+/// Log2 of the capacity of a table that holds `entries` entries without growing.
+fn table_bits_for(entries: usize) -> u32 {
+    let mut bits = MIN_TABLE_BITS;
+    while (entries + 1) * 4 > (3 << bits) {
+        bits += 1;
+    }
+    bits
+}
+
+/// The hash-consing index: one hash table per segment of 2^14 consecutive node ids, a node being
+/// kept in the table of the segment of its youngest (largest-id) child; leaves (constants, time,
+/// calls without arguments) are in segment 0.
+///
+/// Why segments: a model's nodes are built, and later rebuilt by substitution and
+/// differentiation, mostly from recent nodes, so lookups go to the few tables of recent segments,
+/// which stay in cache, where one table for the whole arena (0.25 to 0.5 GB at 30 million nodes)
+/// makes every lookup a cache and TLB miss. Each table grows on its own, copying only itself.
+/// The segment of a node follows from the node, so a lookup probes exactly one table and
+/// hash-consing stays exact.
+///
+/// All tables are ranges of one slot array, and a grown table's old range is reused by the next
+/// table of that size: freed one by one, thousands of tables would stay in the heap as holes that
+/// large allocations cannot use, while one array goes back to the system when released.
+#[derive(Clone, Default)]
+struct Interner {
+    slots: Vec<u64>,
+    tables: Vec<Table>,
+    /// Starts of unused (zeroed) ranges, by log2 of their size.
+    free: Vec<Vec<usize>>,
+    /// Set by [`Arena::release_interning`]: the tables are rebuilt from the nodes before the next
+    /// lookup.
+    released: bool,
+}
+
+impl Interner {
+    /// Every interned node of `nodes` (all but symbols, which are indexed separately), each
+    /// segment's table sized for the load [`Table::is_full`] allows.
+    fn rebuild(nodes: &[Node], args: &[ExprId]) -> Self {
+        let mut counts = vec![0usize; (nodes.len() >> SEGMENT_BITS) + 1];
+        for node in nodes {
+            if !matches!(node, Node::Sym(_)) {
+                counts[segment_of(node, args)] += 1;
             }
         }
+        let total: usize = counts.iter().map(|&n| 1usize << table_bits_for(n)).sum();
+        let mut t = Interner {
+            slots: Vec::with_capacity(total),
+            ..Interner::default()
+        };
+        for &n in &counts {
+            t.add_table(table_bits_for(n));
+        }
+        for (id, node) in nodes.iter().enumerate() {
+            let call_args = match *node {
+                Node::Sym(_) => continue,
+                Node::Call { start, len, .. } => &args[start as usize..(start + len) as usize],
+                _ => &[],
+            };
+            let h = short_hash(node, call_args);
+            let seg = segment_of(node, args);
+            let slot = t.empty_slot(seg, h);
+            t.insert_at(seg, slot, h, id as u32);
+        }
+        t
     }
 
-    /// The id of the entry with hash `h` for which `eq(id)` holds, or the empty slot where it
-    /// belongs. Call [`InternTable::reserve_one`] first when the table may be empty.
-    #[inline(always)]
-    fn find(&self, h: u32, mut eq: impl FnMut(u32) -> bool) -> Result<u32, usize> {
-        if self.slots.is_empty() {
-            return Err(usize::MAX);
+    /// A zeroed range of `1 << bits` slots: a freed one, or new at the end.
+    fn alloc(&mut self, bits: u32) -> usize {
+        if let Some(start) = self.free.get_mut(bits as usize).and_then(Vec::pop) {
+            return start;
         }
-        let mask = self.slots.len() - 1;
-        let mut i = self.home(h);
+        let start = self.slots.len();
+        self.slots.resize(start + (1 << bits), 0);
+        start
+    }
+
+    /// Appends an empty table of `1 << bits` slots for the next segment.
+    fn add_table(&mut self, bits: u32) {
+        let start = self.alloc(bits);
+        self.tables.push(Table {
+            start,
+            len: 0,
+            shift: 64 - bits,
+        });
+    }
+
+    /// Makes sure segment `seg` has a table with room for one more entry (keeping the load at
+    /// most 3/4), so that a slot returned by [`Interner::find`] stays valid for
+    /// [`Interner::insert_at`]. New segments get tables sized for as many entries as the last
+    /// one holds: segments fill alike, and small tables would all have to grow.
+    #[inline]
+    fn reserve(&mut self, seg: usize) {
+        if seg >= self.tables.len() {
+            let bits = table_bits_for(self.tables.last().map_or(0, |t| t.len));
+            while self.tables.len() <= seg {
+                self.add_table(bits);
+            }
+        }
+        if self.tables[seg].is_full() {
+            self.grow(seg);
+        }
+    }
+
+    /// Doubles the table of `seg`, leaving its old range (zeroed) for reuse.
+    #[cold]
+    fn grow(&mut self, seg: usize) {
+        let old = self.tables[seg];
+        let bits = 65 - old.shift;
+        let start = self.alloc(bits);
+        self.tables[seg] = Table {
+            start,
+            len: 0,
+            shift: 64 - bits,
+        };
+        for k in old.start..old.start + old.cap() {
+            let s = std::mem::take(&mut self.slots[k]);
+            if s != 0 {
+                let h = (s >> 32) as u32;
+                let slot = self.empty_slot(seg, h);
+                self.slots[slot] = s;
+                self.tables[seg].len += 1;
+            }
+        }
+        let old_bits = (64 - old.shift) as usize;
+        if self.free.len() <= old_bits {
+            self.free.resize_with(old_bits + 1, Vec::new);
+        }
+        self.free[old_bits].push(old.start);
+    }
+
+    /// The first empty slot (an index into `slots`) at or after the home of `h` in `seg`.
+    fn empty_slot(&self, seg: usize, h: u32) -> usize {
+        let t = self.tables[seg];
+        let mask = t.cap() - 1;
+        let mut i = t.home(h);
+        while self.slots[t.start + i] != 0 {
+            i = (i + 1) & mask;
+        }
+        t.start + i
+    }
+
+    /// The id of the entry of `seg` with hash `h` for which `eq(id)` holds, or the empty slot
+    /// where it belongs. Call [`Interner::reserve`] first.
+    #[inline(always)]
+    fn find(&self, seg: usize, h: u32, mut eq: impl FnMut(u32) -> bool) -> Result<u32, usize> {
+        let t = self.tables[seg];
+        let slots = &self.slots[t.start..t.start + t.cap()];
+        let mask = slots.len() - 1;
+        let mut i = t.home(h);
         loop {
-            let s = self.slots[i];
+            let s = slots[i];
             if s == 0 {
-                return Err(i);
+                return Err(t.start + i);
             }
             if (s >> 32) as u32 == h {
                 let id = (s as u32) - 1;
@@ -253,57 +378,42 @@ impl InternTable {
         }
     }
 
-    /// A table holding every interned node of `nodes` (all but symbols, which are indexed
-    /// separately), sized for the load [`InternTable::reserve_one`] keeps.
-    fn rebuild(nodes: &[Node], args: &[ExprId], min_cap: usize) -> Self {
-        let entries = nodes.iter().filter(|n| !matches!(n, Node::Sym(_))).count();
-        let mut cap = min_cap.max(1024).next_power_of_two();
-        while (entries + 1) * 4 > cap * 3 {
-            cap *= 2;
-        }
-        let mut t = InternTable {
-            slots: vec![0; cap],
-            len: 0,
-            shift: 64 - cap.trailing_zeros(),
-            released: false,
-        };
-        let mask = cap - 1;
-        for (id, node) in nodes.iter().enumerate() {
-            let h = match *node {
-                Node::Sym(_) => continue,
-                Node::Call { start, len, .. } => {
-                    short_hash(node, &args[start as usize..(start + len) as usize])
-                }
-                _ => short_hash(node, &[]),
-            };
-            let mut i = t.home(h);
-            while t.slots[i] != 0 {
-                i = (i + 1) & mask;
-            }
-            t.insert_at(i, h, id as u32);
-        }
-        t
-    }
-
-    /// Stores `id` with hash `h` in the empty `slot` found by [`InternTable::find`].
+    /// Stores `id` with hash `h` in the empty `slot` of `seg` found by [`Interner::find`].
     #[inline]
-    fn insert_at(&mut self, slot: usize, h: u32, id: u32) {
+    fn insert_at(&mut self, seg: usize, slot: usize, h: u32, id: u32) {
         debug_assert_eq!(self.slots[slot], 0);
         self.slots[slot] = (u64::from(h) << 32) | u64::from(id + 1);
-        self.len += 1;
+        self.tables[seg].len += 1;
     }
+}
+
+/// The segment of the [`Interner`] that holds `node`: that of its youngest child.
+#[inline(always)]
+fn segment_of(node: &Node, args: &[ExprId]) -> usize {
+    let youngest = match *node {
+        Node::Const(_) | Node::Sym(_) | Node::Time => 0,
+        Node::Unary(_, a) => a.0,
+        Node::Binary(_, a, b) | Node::Rel { a, b, .. } => a.0.max(b.0),
+        Node::If(c, a, b) => c.0.max(a.0).max(b.0),
+        Node::Call { start, len, .. } => args[start as usize..(start + len) as usize]
+            .iter()
+            .map(|x| x.0)
+            .max()
+            .unwrap_or(0),
+    };
+    (youngest >> SEGMENT_BITS) as usize
 }
 
 /// The expression store. See the module documentation.
 ///
-/// Interning is one probe of `interned`, a table of `(32-bit node hash, node id)` words (the node
-/// itself is stored once, in `nodes`; the stored hash lets the table grow and reject mismatches
-/// without reading `nodes`). Calls are interned by function and argument *values* (their
-/// arguments live in the `args` pool), through the same table.
+/// Interning is one probe of one table of `interned` (see [`Interner`]): `(32-bit node hash, node
+/// id)` words (the node itself is stored once, in `nodes`; the stored hash lets a table grow and
+/// reject mismatches without reading `nodes`). Calls are interned by function and argument
+/// *values* (their arguments live in the `args` pool), through the same tables.
 #[derive(Default, Clone)]
 pub struct Arena {
     nodes: Vec<Node>,
-    interned: InternTable,
+    interned: Interner,
     pub(crate) args: Vec<ExprId>,
     funcs: Vec<Arc<dyn ExternalFunction>>,
     func_by_name: FxHashMap<String, FuncId>,
@@ -387,46 +497,31 @@ impl Arena {
         self.nodes.reserve(additional);
     }
 
-    /// Frees the hash-consing table (8 to 16 bytes per node): for a phase that only reads the
+    /// Frees the hash-consing tables (8 to 16 bytes per node): for a phase that only reads the
     /// arena, such as compiling programs, or a finished model. Nothing else changes; the next
-    /// node built rebuilds the table from the nodes first (one pass over the arena), so the
+    /// node built rebuilds the tables from the nodes first (one pass over the arena), so the
     /// arena stays fully hash-consed.
     pub fn release_interning(&mut self) {
-        self.interned = InternTable {
+        self.interned = Interner {
             released: true,
-            ..InternTable::default()
+            ..Interner::default()
         };
     }
 
-    /// Room for one more entry in the hash-consing table (rebuilding a released table first), so
-    /// that a slot found by [`InternTable::find`] stays valid for [`InternTable::insert_at`].
+    /// Room for one more entry in the hash-consing table of segment `seg` (rebuilding released
+    /// tables first), so that a slot found by [`Interner::find`] stays valid for
+    /// [`Interner::insert_at`].
     #[inline]
-    fn reserve_intern(&mut self) {
+    fn reserve_intern(&mut self, seg: usize) {
         if self.interned.released {
-            self.rebuild_interning(0);
+            self.rebuild_interning();
         }
-        if self.interned.is_full() {
-            self.grow_interning();
-        }
+        self.interned.reserve(seg);
     }
 
     #[cold]
-    fn rebuild_interning(&mut self, min_cap: usize) {
-        self.interned = InternTable::rebuild(&self.nodes, &self.args, min_cap);
-    }
-
-    /// Doubles the table. A large one is freed first and rebuilt from the nodes: growing by
-    /// copying holds the old and the new table at once (1.5 times the new one), and a large
-    /// table grows when the model is near its peak memory.
-    #[cold]
-    fn grow_interning(&mut self) {
-        let cap = self.interned.slots.len() * 2;
-        if cap >= 1 << 21 {
-            self.interned = InternTable::default();
-            self.rebuild_interning(cap);
-        } else {
-            self.interned.grow();
-        }
+    fn rebuild_interning(&mut self) {
+        self.interned = Interner::rebuild(&self.nodes, &self.args);
     }
 
     /// Frees the traversal buffers the arena keeps between queries (about 8 bytes per node once
@@ -495,13 +590,14 @@ impl Arena {
     fn intern(&mut self, node: Node) -> ExprId {
         debug_assert!(!matches!(node, Node::Call { .. } | Node::Sym(_)));
         let h = short_hash(&node, &[]);
-        self.reserve_intern();
+        let seg = segment_of(&node, &[]);
+        self.reserve_intern(seg);
         let nodes = &self.nodes;
-        match self.interned.find(h, |id| nodes[id as usize] == node) {
+        match self.interned.find(seg, h, |id| nodes[id as usize] == node) {
             Ok(id) => ExprId(id),
             Err(slot) => {
                 let id = self.next_id();
-                self.interned.insert_at(slot, h, id);
+                self.interned.insert_at(seg, slot, h, id);
                 self.nodes.push(node);
                 ExprId(id)
             }
@@ -612,7 +708,8 @@ impl Arena {
             len,
         };
         let h = short_hash(&probe, args);
-        self.reserve_intern();
+        let seg = (args.iter().map(|x| x.0).max().unwrap_or(0) >> SEGMENT_BITS) as usize;
+        self.reserve_intern(seg);
         let nodes = &self.nodes;
         let pool = &self.args;
         let same = |id: u32| match nodes[id as usize] {
@@ -623,12 +720,12 @@ impl Arena {
             } => func == fid && l == len && pool[start as usize..(start + l) as usize] == *args,
             _ => false,
         };
-        match self.interned.find(h, same) {
+        match self.interned.find(seg, h, same) {
             Ok(id) => ExprId(id),
             Err(slot) => {
                 let id = self.next_id();
                 let start = u32::try_from(self.args.len()).expect("more than 2^32 call arguments");
-                self.interned.insert_at(slot, h, id);
+                self.interned.insert_at(seg, slot, h, id);
                 self.args.extend_from_slice(args);
                 self.nodes.push(Node::Call {
                     func: fid,
@@ -1131,19 +1228,41 @@ mod tests {
     use super::*;
 
     #[test]
-    fn large_tables_grow_by_rebuilding_and_keep_every_node() {
-        // Past 2^21 slots the table grows by a rebuild from the nodes.
+    fn segments_grow_and_keep_every_node_across_a_release() {
+        // 1.7 million constants in segment 0 (a table grown by copying far past its first size),
+        // and a chain whose nodes spread over about a hundred segments, each node in the segment
+        // of its youngest child; every node is found again, also after a release.
         let mut ar = Arena::new();
-        let ids: Vec<ExprId> = (0..1_700_000)
+        let consts: Vec<ExprId> = (0..1_700_000)
             .map(|k| ar.constant(k as f64 + 0.5))
             .collect();
-        assert!(ar.interned.slots.len() >= 1 << 21);
-        let n = ar.len();
-        for (k, &id) in ids.iter().enumerate() {
-            assert_eq!(ar.constant(k as f64 + 0.5), id);
+        assert!(ar.interned.tables[0].cap() >= 1 << 21);
+        let x = ar.sym(SymId(0));
+        let mut chain = vec![x];
+        for k in 0..100_000 {
+            let prev = *chain.last().unwrap();
+            let e = ar.mul(prev, consts[k % 1000]);
+            chain.push(e);
         }
-        assert_eq!(ar.len(), n);
-        assert!(ar.interned.len * 4 <= ar.interned.slots.len() * 3);
+        assert!(ar.interned.tables.len() > 100);
+        let check = |ar: &mut Arena| {
+            let n = ar.len();
+            for (k, &id) in consts.iter().enumerate().step_by(97) {
+                assert_eq!(ar.constant(k as f64 + 0.5), id);
+            }
+            for k in 0..100_000 {
+                assert_eq!(ar.mul(chain[k], consts[k % 1000]), chain[k + 1]);
+            }
+            assert_eq!(ar.len(), n, "nothing duplicated");
+            for t in &ar.interned.tables {
+                assert!(t.len * 4 <= t.cap() * 3);
+            }
+        };
+        check(&mut ar);
+        ar.release_interning();
+        check(&mut ar);
+        let total: usize = ar.interned.tables.iter().map(|t| t.len).sum();
+        assert_eq!(total, ar.len() - 1, "every node but the symbol is interned");
     }
 
     #[test]
@@ -1339,22 +1458,31 @@ mod tests {
     }
 
     #[test]
-    fn intern_table_grows_and_finds_with_colliding_hashes() {
-        let mut t = InternTable::default();
-        assert_eq!(t.find(5, |_| true), Err(usize::MAX));
-        // Few distinct hashes: long probe runs, found by `eq`, across several growths.
+    fn intern_tables_grow_reuse_ranges_and_find_with_colliding_hashes() {
+        let mut t = Interner::default();
+        // Few distinct hashes: long probe runs, found by `eq`, across several growths of two
+        // tables, the second reusing the ranges the first left.
         let key = |id: u32| id % 7;
-        for id in 0..5000u32 {
-            t.reserve_one();
-            match t.find(key(id), |x| x == id) {
-                Err(slot) => t.insert_at(slot, key(id), id),
-                Ok(_) => panic!("{id} found before insertion"),
+        for seg in 0..2 {
+            for id in 0..5000u32 {
+                t.reserve(seg);
+                match t.find(seg, key(id), |x| x == id) {
+                    Err(slot) => t.insert_at(seg, slot, key(id), id),
+                    Ok(_) => panic!("{id} found before insertion"),
+                }
             }
         }
-        for id in 0..5000u32 {
-            assert_eq!(t.find(key(id), |x| x == id), Ok(id));
+        for seg in 0..2 {
+            for id in 0..5000u32 {
+                assert_eq!(t.find(seg, key(id), |x| x == id), Ok(id));
+            }
+            assert!(t.find(seg, 3, |x| x == 6000).is_err());
+            assert!(t.tables[seg].len * 4 <= t.tables[seg].cap() * 3);
         }
-        assert!(t.find(3, |x| x == 6000).is_err());
-        assert!(t.len * 4 <= t.slots.len() * 3);
+        // Table 1 started at the size table 0 had reached, so it grew less; the ranges table 0
+        // left behind are either reused or still free, never lost.
+        let used: usize = t.tables.iter().map(|x| x.cap()).sum();
+        let free: usize = (0..t.free.len()).map(|b| t.free[b].len() << b).sum();
+        assert_eq!(used + free, t.slots.len());
     }
 }
