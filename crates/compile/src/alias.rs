@@ -12,6 +12,8 @@
 //! reports) or when it would bind a class containing a state to a constant (a high-index
 //! constraint that index reduction must see).
 
+use std::sync::Arc;
+
 use t2t_expr::{ExprId, Node, SymId};
 
 use crate::error::{CompileError, EqRef};
@@ -73,28 +75,67 @@ impl SignedUnionFind {
     }
 }
 
-type Score = (
-    u8,
-    u8,
-    u8,
-    u8,
-    std::cmp::Reverse<usize>,
-    std::cmp::Reverse<usize>,
-);
+/// A set of indices below a fixed bound, iterated in ascending order.
+struct Bits(Vec<u64>);
 
-fn score(m: &FlatModel, is_port: &[bool], s: usize) -> Score {
-    let info = &m.syms[s];
-    let name = m.name(SymId(s as u32));
-    let is_port_or_stream =
-        is_port.get(s).copied().unwrap_or(false) || name.starts_with("inStream(");
-    (
-        u8::from(info.der.is_some()),
-        u8::from(info.attrs.fixed),
-        info.attrs.state_select as u8,
-        u8::from(!is_port_or_stream),
-        std::cmp::Reverse(name.len()),
-        std::cmp::Reverse(s),
-    )
+impl Bits {
+    fn new(n: usize) -> Self {
+        Bits(vec![0; n.div_ceil(64)])
+    }
+
+    fn set(&mut self, i: usize) {
+        self.0[i / 64] |= 1 << (i % 64);
+    }
+
+    /// The smallest member at or above `from`.
+    fn next_from(&self, from: usize) -> Option<usize> {
+        let mut w = from / 64;
+        let mut word = *self.0.get(w)? & (!0u64 << (from % 64));
+        loop {
+            if word != 0 {
+                return Some(w * 64 + word.trailing_zeros() as usize);
+            }
+            w += 1;
+            word = *self.0.get(w)?;
+        }
+    }
+
+    /// The members, ascending.
+    fn ones(&self) -> impl Iterator<Item = usize> + '_ {
+        let mut next = 0;
+        std::iter::from_fn(move || {
+            let i = self.next_from(next)?;
+            next = i + 1;
+            Some(i)
+        })
+    }
+}
+
+/// Whether `a` makes a better representative of an alias class than `b`: a state over a
+/// non-state, a fixed start over a free one, a higher state-selection priority, a component's own
+/// variable over a port or `inStream` variable, a shorter name, the earlier symbol.
+///
+/// Compared key by key, so the name (in a text of hundreds of megabytes for a large model) is
+/// only read when everything before it ties.
+fn prefer(m: &FlatModel, port_or_stream: &[bool], a: usize, b: usize) -> bool {
+    let key = |s: usize| {
+        let info = &m.syms[s];
+        (
+            u8::from(info.der.is_some()),
+            u8::from(info.attrs.fixed),
+            info.attrs.state_select as u8,
+            u8::from(!port_or_stream.get(s).copied().unwrap_or(false)),
+        )
+    };
+    let (ka, kb) = (key(a), key(b));
+    if ka != kb {
+        return ka > kb;
+    }
+    let (la, lb) = (m.name(SymId(a as u32)).len(), m.name(SymId(b as u32)).len());
+    if la != lb {
+        return la < lb;
+    }
+    a < b
 }
 
 enum Pattern {
@@ -222,21 +263,22 @@ fn pattern(m: &mut FlatModel, known: &mut Known, r: ExprId) -> Option<Pattern> {
 
 /// State shared by the rounds of one elimination.
 struct Ctx {
-    /// Whether each symbol (by index) is a port variable; symbols created later are not.
-    is_port: Vec<bool>,
+    /// Whether each symbol (by index) is a port variable or an `inStream` placeholder; symbols
+    /// created later are neither.
+    port_or_stream: Vec<bool>,
     known: Known,
 }
 
 impl Ctx {
     fn new(m: &FlatModel) -> Self {
-        let mut is_port = vec![false; m.syms.len()];
+        let mut port_or_stream = vec![false; m.syms.len()];
         for p in &m.ports {
-            for v in &p.vars {
-                is_port[v.0 as usize] = true;
+            for v in p.vars.iter().chain(p.in_stream.iter().flatten()) {
+                port_or_stream[v.0 as usize] = true;
             }
         }
         Self {
-            is_port,
+            port_or_stream,
             known: Known::default(),
         }
     }
@@ -313,7 +355,7 @@ fn round(
                 }
                 // ra = sa * s * sb * rb
                 let rel = sa * s * sb;
-                let (child, parent) = if score(m, &ctx.is_port, ra) > score(m, &ctx.is_port, rb) {
+                let (child, parent) = if prefer(m, &ctx.port_or_stream, ra, rb) {
                     (rb, ra)
                 } else {
                     (ra, rb)
@@ -347,9 +389,13 @@ fn round(
     // Derivatives of merged states: der(a) = s * der(root), for the non-roots `a` among the
     // original symbols in ascending order (a sweep over all of them would visit exactly these;
     // one made a non-root here is still visited if the sweep had not passed it yet).
-    let mut pending: std::collections::BinaryHeap<std::cmp::Reverse<usize>> =
-        children.iter().map(|&c| std::cmp::Reverse(c)).collect();
-    while let Some(std::cmp::Reverse(a)) = pending.pop() {
+    let mut pending = Bits::new(n);
+    for &c in &children {
+        pending.set(c);
+    }
+    let mut next = 0;
+    while let Some(a) = pending.next_from(next) {
+        next = a + 1;
         let (r, s) = uf.find(a);
         if let Some(da) = m.syms[a].der {
             let dr = m.der_sym(SymId(r as u32));
@@ -362,7 +408,7 @@ fn round(
                 uf.sign[rda] = sda * s * sdr;
                 children.push(rda);
                 if rda > a && rda < n {
-                    pending.push(std::cmp::Reverse(rda));
+                    pending.set(rda);
                 }
             }
         }
@@ -371,15 +417,33 @@ fn round(
     let total = m.syms.len();
     uf.grow(total);
     bound.resize(total, None);
-    children.sort_unstable();
-    for &a in &children {
+    // Ascending order without sorting millions of indices: every symbol becomes a non-root at
+    // most once, so the children are distinct and a bitset holds them.
+    let mut child_set = Bits::new(total);
+    for &c in &children {
+        child_set.set(c);
+    }
+    drop(children);
+    for a in child_set.ones() {
         let (r, s) = uf.find(a);
-        let member = m.syms[a].attrs.clone();
+        // Symbols of one kind share their attributes: merging a record into itself changes
+        // nothing and cannot conflict (same sign), and skipping it saves two pointer chases per
+        // alias, the slowest part of this loop in large models.
+        if s > 0.0 && Arc::ptr_eq(&m.syms[a].attrs, &m.syms[r].attrs) {
+            continue;
+        }
+        let member = &*m.syms[a].attrs;
+        let (member_start, member_fixed, member_nominal, member_state_select) = (
+            member.start,
+            member.fixed,
+            member.nominal,
+            member.state_select,
+        );
         let rep = &m.syms[r].attrs;
         let mut start = rep.start;
         let mut fixed = rep.fixed;
-        if let Some(st) = member.start {
-            if member.fixed {
+        if let Some(st) = member_start {
+            if member_fixed {
                 if rep.fixed {
                     let rs = rep.start.unwrap_or(0.0);
                     if (rs - s * st).abs() > 1e-12 * rs.abs().max(1.0) {
@@ -405,11 +469,11 @@ fn round(
                 start = Some(s * st);
             }
         }
-        let nominal = match (rep.nominal, member.nominal) {
+        let nominal = match (rep.nominal, member_nominal) {
             (Some(x), Some(y)) => Some(x.max(y)),
             (x, y) => x.or(y),
         };
-        let state_select = rep.state_select.max(member.state_select);
+        let state_select = rep.state_select.max(member_state_select);
         // Attributes are shared between symbols: copy the representative's only when the merge
         // changes them.
         let same = |x: Option<f64>, y: Option<f64>| x.map(f64::to_bits) == y.map(f64::to_bits);
@@ -418,7 +482,7 @@ fn round(
             && same(nominal, rep.nominal)
             && state_select == rep.state_select)
         {
-            let rep = std::sync::Arc::make_mut(&mut m.syms[r].attrs);
+            let rep = Arc::make_mut(&mut m.syms[r].attrs);
             rep.start = start;
             rep.fixed = fixed;
             rep.nominal = nominal;
@@ -426,12 +490,14 @@ fn round(
         }
     }
     // Replacement expressions: the non-roots and the roots still bound, in ascending order.
-    let mut targets = children;
-    targets.extend(ever_bound.into_iter().filter(|&r| bound[r].is_some()));
-    targets.sort_unstable();
-    targets.dedup();
-    let mut bindings = Vec::with_capacity(targets.len());
-    for a in targets {
+    let mut targets = child_set;
+    for r in ever_bound {
+        if bound[r].is_some() {
+            targets.set(r);
+        }
+    }
+    let mut bindings = Vec::new();
+    for a in targets.ones() {
         let (r, s) = uf.find(a);
         let target = match bound[r] {
             Some(c) => Some(if s > 0.0 { c } else { m.arena.neg(c) }),
@@ -597,6 +663,29 @@ pub fn eliminate_all(
 mod tests {
     use super::*;
     use t2t_domain::VarAttrs;
+
+    #[test]
+    fn bits_iterate_ascending_and_see_members_added_ahead() {
+        let mut b = Bits::new(200);
+        for i in [199, 0, 64, 63, 130] {
+            b.set(i);
+        }
+        assert_eq!(b.ones().collect::<Vec<_>>(), [0, 63, 64, 130, 199]);
+        assert_eq!(b.next_from(65), Some(130));
+        assert_eq!(b.next_from(200), None);
+        // As the derivative sweep uses it: a member set above the cursor is still visited.
+        let mut seen = Vec::new();
+        let mut next = 0;
+        while let Some(i) = b.next_from(next) {
+            seen.push(i);
+            if i == 63 {
+                b.set(100);
+            }
+            next = i + 1;
+        }
+        assert_eq!(seen, [0, 63, 64, 100, 130, 199]);
+        assert_eq!(Bits::new(0).next_from(0), None);
+    }
 
     fn var(m: &mut FlatModel, name: &str) -> ExprId {
         let s = m.add_sym(name, Role::Variable, VarAttrs::new(""));
