@@ -426,6 +426,12 @@ pub struct Arena {
     /// and every equation names several, so they bypass the hash table: a lookup is one array
     /// read instead of a probe that misses the cache in a table of millions of entries.
     sym_nodes: Vec<u32>,
+    /// Two bits per node (32 nodes per word): bit 0 set for a constant, bit 1 for a negation,
+    /// logical not or `abs` (the unary nodes constructors look through). The constructors test
+    /// every operand for these, and in a large model the operands are scattered over hundreds
+    /// of megabytes of nodes: the bits answer from a table 64 times smaller, so only the rare
+    /// operand that is one of these nodes is read.
+    kinds: Vec<u64>,
 }
 
 /// Mixes two words into a hash (the folded multiply of foldhash/wyhash): every input bit reaches
@@ -563,6 +569,9 @@ impl Arena {
     /// The constant value of `e`, if it is a constant node.
     #[inline]
     pub fn as_const(&self, e: ExprId) -> Option<f64> {
+        if self.kind(e) & 1 == 0 {
+            return None;
+        }
         match self.node(e) {
             Node::Const(bits) => Some(f64::from_bits(bits)),
             _ => None,
@@ -598,10 +607,35 @@ impl Arena {
             Err(slot) => {
                 let id = self.next_id();
                 self.interned.insert_at(seg, slot, h, id);
-                self.nodes.push(node);
+                self.push_node(node);
                 ExprId(id)
             }
         }
+    }
+
+    /// Appends `node` (its id is [`Arena::next_id`]) and records its kind bits.
+    #[inline]
+    fn push_node(&mut self, node: Node) {
+        let i = self.nodes.len();
+        if i % 32 == 0 {
+            self.kinds.push(0);
+        }
+        let bits = match node {
+            Node::Const(_) => 1u64,
+            Node::Unary(Unary::Neg | Unary::Not | Unary::Abs, _) => 2,
+            _ => 0,
+        };
+        if bits != 0 {
+            self.kinds[i / 32] |= bits << (2 * (i % 32));
+        }
+        self.nodes.push(node);
+    }
+
+    /// The kind bits of `e` (see `kinds`).
+    #[inline(always)]
+    fn kind(&self, e: ExprId) -> u64 {
+        let i = e.index();
+        (self.kinds[i / 32] >> (2 * (i % 32))) & 3
     }
 
     /// The id the next new node gets.
@@ -652,7 +686,7 @@ impl Arena {
                 .resize((i + 1).max(2 * self.sym_nodes.len()), 0);
         }
         let id = self.next_id();
-        self.nodes.push(Node::Sym(s));
+        self.push_node(Node::Sym(s));
         self.sym_nodes[i] = id + 1;
         ExprId(id)
     }
@@ -727,7 +761,7 @@ impl Arena {
                 let start = u32::try_from(self.args.len()).expect("more than 2^32 call arguments");
                 self.interned.insert_at(seg, slot, h, id);
                 self.args.extend_from_slice(args);
-                self.nodes.push(Node::Call {
+                self.push_node(Node::Call {
                     func: fid,
                     start,
                     len,
@@ -741,6 +775,9 @@ impl Arena {
     pub fn unary(&mut self, op: Unary, a: ExprId) -> ExprId {
         if let Some(x) = self.as_const(a) {
             return self.constant(eval_unary(op, x));
+        }
+        if self.kind(a) & 2 == 0 {
+            return self.intern(Node::Unary(op, a));
         }
         match (op, self.node(a)) {
             (Unary::Neg, Node::Unary(Unary::Neg, inner)) => return inner,
@@ -766,8 +803,10 @@ impl Arena {
                 if cb == Some(0.0) {
                     return a;
                 }
-                if let Node::Unary(Unary::Neg, nb) = self.node(b) {
-                    return self.binary(Binary::Sub, a, nb);
+                if self.kind(b) & 2 != 0 {
+                    if let Node::Unary(Unary::Neg, nb) = self.node(b) {
+                        return self.binary(Binary::Sub, a, nb);
+                    }
                 }
             }
             Binary::Sub => {
@@ -780,8 +819,10 @@ impl Arena {
                 if a == b {
                     return self.zero();
                 }
-                if let Node::Unary(Unary::Neg, nb) = self.node(b) {
-                    return self.binary(Binary::Add, a, nb);
+                if self.kind(b) & 2 != 0 {
+                    if let Node::Unary(Unary::Neg, nb) = self.node(b) {
+                        return self.binary(Binary::Add, a, nb);
+                    }
                 }
             }
             Binary::Mul => {
