@@ -60,7 +60,8 @@ pub struct CompileStats {
 /// A compiled model: everything a solver front end needs.
 #[derive(Clone, Debug)]
 pub struct CompiledModel {
-    /// The flat model (names, attributes, expressions).
+    /// The flat model (names, attributes, expressions). Its equation list is empty: compilation
+    /// moves the equations into [`CompiledModel::structure`].
     pub flat: FlatModel,
     /// The DAE the solver integrates (after causalization: states and iteration variables).
     pub dae: Dae,

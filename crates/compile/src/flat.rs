@@ -145,7 +145,7 @@ pub struct FlatModel {
     pub syms: Vec<SymInfo>,
     /// Their names, indexed by [`SymId`] (see [`FlatModel::name`]).
     pub names: SymNames,
-    /// Equations.
+    /// Equations ([`crate::compile_flat`] moves them out: empty in a compiled model).
     pub equations: Vec<FlatEquation>,
     /// Initial equations.
     pub initial_equations: Vec<FlatEquation>,

@@ -62,11 +62,16 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
     } = alias::eliminate_all(&mut flat, residuals, 8).map_err(|e| vec![e])?;
     stats.aliases += n_aliases;
     stats.constants += n_constants;
+    // The equations move into the DAE here; the flat model's list (every equation before alias
+    // elimination, about 50 bytes each) would otherwise stay allocated through code generation,
+    // the compile's peak, with no reader left.
+    let flat_equations = std::mem::take(&mut flat.equations);
     let equations: Vec<_> = kept
         .iter()
         .zip(residuals)
-        .map(|(&i, r)| (r, flat.equations[i].origin.clone()))
+        .map(|(&i, r)| (r, flat_equations[i].origin.clone()))
         .collect();
+    drop(flat_equations);
     let unknowns: Vec<SymId> = (0..flat.syms.len())
         .filter(|&i| matches!(flat.syms[i].role, Role::Variable) && replacement[i].is_none())
         .map(|i| SymId(i as u32))
