@@ -180,38 +180,74 @@ pub fn generate(
         .arena
         .jacobian(&residuals, &mut |s| dae.access.contains_key(s))
         .map_err(|e| CompileError::Internal(e.to_string()))?;
-    let mut y_entries: Vec<(usize, usize, ExprId)> = Vec::new();
-    let mut yp_entries: Vec<(usize, usize, ExprId)> = Vec::new();
-    for i in 0..residuals.len() {
-        for &(s, d) in jac.row(i) {
-            match dae.access.get(s) {
-                Some(Access::Y(c)) => y_entries.push((i, c as usize, d)),
-                Some(Access::Yp(c)) => yp_entries.push((i, c as usize, d)),
-                None => unreachable!("the Jacobian is taken over read symbols only"),
+    // The entries as `(row, column)` pairs and their expressions in output order (the `dF/dy`
+    // entries, then the `dF/dy'` ones), in 32 bits: these vectors are alive at the compile's
+    // peak, with millions of entries for a large model.
+    let mut y_entries: Vec<(u32, u32)> = Vec::new();
+    let mut yp_entries: Vec<(u32, u32)> = Vec::new();
+    let mut jac_exprs: Vec<ExprId> = Vec::new();
+    for want_y in [true, false] {
+        for i in 0..residuals.len() {
+            for &(s, d) in jac.row(i) {
+                let (is_y, c) = match dae.access.get(s) {
+                    Some(Access::Y(c)) => (true, c),
+                    Some(Access::Yp(c)) => (false, c),
+                    None => unreachable!("the Jacobian is taken over read symbols only"),
+                };
+                if is_y != want_y {
+                    continue;
+                }
+                if is_y {
+                    y_entries.push((i as u32, c));
+                } else {
+                    yp_entries.push((i as u32, c));
+                }
+                jac_exprs.push(d);
             }
         }
     }
     drop(jac);
-    let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for &(i, c, _) in y_entries.iter().chain(&yp_entries) {
-        cols[c].push(i);
+    // The CSC pattern: the rows of each column by a counting sort into one array (instead of a
+    // vector per column), then sorted and deduplicated per column (a `dF/dy` and a `dF/dy'` entry
+    // of the same row and column share a position).
+    let mut col_ptr = vec![0usize; n + 1];
+    for &(_, c) in y_entries.iter().chain(&yp_entries) {
+        col_ptr[c as usize + 1] += 1;
     }
-    let mut col_ptr = Vec::with_capacity(n + 1);
-    let mut row_idx = Vec::new();
-    col_ptr.push(0);
-    for c in cols.iter_mut() {
-        c.sort_unstable();
-        c.dedup();
-        row_idx.extend_from_slice(c);
-        col_ptr.push(row_idx.len());
+    for c in 0..n {
+        col_ptr[c + 1] += col_ptr[c];
     }
-    let pos = |i: usize, c: usize| -> u32 {
-        let (a, b) = (col_ptr[c], col_ptr[c + 1]);
-        (a + row_idx[a..b].binary_search(&i).unwrap_or(0)) as u32
+    let mut rows = vec![0u32; col_ptr[n]];
+    let mut fill = col_ptr[..n].to_vec();
+    for &(i, c) in y_entries.iter().chain(&yp_entries) {
+        rows[fill[c as usize]] = i;
+        fill[c as usize] += 1;
+    }
+    drop(fill);
+    let mut row_idx = Vec::with_capacity(rows.len());
+    let mut start = 0;
+    for c in 0..n {
+        let col = &mut rows[start..col_ptr[c + 1]];
+        start = col_ptr[c + 1];
+        col.sort_unstable();
+        let first = row_idx.len();
+        for &i in col.iter() {
+            if row_idx.len() == first || row_idx.last() != Some(&(i as usize)) {
+                row_idx.push(i as usize);
+            }
+        }
+        col_ptr[c + 1] = row_idx.len();
+    }
+    drop(rows);
+    row_idx.shrink_to_fit();
+    let pos = |i: u32, c: u32| -> u32 {
+        let (a, b) = (col_ptr[c as usize], col_ptr[c as usize + 1]);
+        (a + row_idx[a..b].binary_search(&(i as usize)).unwrap_or(0)) as u32
     };
-    let jac_y_pos: Vec<u32> = y_entries.iter().map(|&(i, c, _)| pos(i, c)).collect();
-    let jac_yp_pos: Vec<u32> = yp_entries.iter().map(|&(i, c, _)| pos(i, c)).collect();
-    let jac_exprs: Vec<ExprId> = y_entries.iter().chain(&yp_entries).map(|e| e.2).collect();
+    let jac_y_pos: Vec<u32> = y_entries.iter().map(|&(i, c)| pos(i, c)).collect();
+    drop(y_entries);
+    let jac_yp_pos: Vec<u32> = yp_entries.iter().map(|&(i, c)| pos(i, c)).collect();
+    drop(yp_entries);
     let indicator_exprs = relations.indicators(&mut flat.arena);
 
     // Outputs: every variable of the model (kept or eliminated), in creation order; internal
