@@ -24,13 +24,39 @@ impl SparseJacobian {
     }
 }
 
+/// `Sweep::start` of a node whose gradient is empty (nothing stored).
+const EMPTY: u32 = u32::MAX;
+
+/// `Sweep::uses` of a node whose gradient is kept to the end: a root's, or one read by too many
+/// parents to count in a byte.
+const KEEP: u8 = u8::MAX;
+
+/// Entries of `Sweep::ent` below which no compaction runs (it would free too little to pay).
+const MIN_COMPACT: usize = 1 << 16;
+
 /// State of the forward sweep of [`Arena::jacobian`].
+///
+/// A node's gradient is needed only until its last parent is swept, and most are intermediate:
+/// keeping every one (tens of millions of entries for a large model, at the compile's peak
+/// memory) would cost several times what is alive at any moment. So each needed node counts the
+/// parents that still have to read its gradient, a gradient whose count drops to zero is dead, and
+/// once half of `ent` is dead the live gradients are moved down over the dead ones (in order, so
+/// the cost is amortized over the entries made).
 struct Sweep {
-    /// The sparse gradients of the swept nodes, one after another, each ascending by symbol.
+    /// The stored gradients: each is a header `(SymId(len), zero)` followed by its `len` entries
+    /// `(symbol, derivative)`, ascending by symbol.
     ent: Vec<(SymId, ExprId)>,
-    /// Per needed node, in id order: the end of its gradient in `ent` (it starts where the
-    /// previous one ends).
-    end: Vec<u32>,
+    /// Per needed node, in id order: where its gradient's header is in `ent`, or [`EMPTY`].
+    start: Vec<u32>,
+    /// Per needed node: the parents' reads of its gradient still to come, or [`KEEP`].
+    uses: Vec<u8>,
+    /// The needed nodes with a stored gradient that was alive at the last compaction or was
+    /// stored since, ascending.
+    live: Vec<u32>,
+    /// Entries (headers included) of the dead gradients still in `ent`.
+    dead: usize,
+    /// Dead entries below which no compaction runs ([`MIN_COMPACT`] but in tests).
+    min_compact: usize,
     zero: ExprId,
     one: ExprId,
     /// `(function, argument, arity)` -> the registered partial (`None`: the function is
@@ -47,17 +73,80 @@ struct Sweep {
 }
 
 impl Sweep {
-    /// The range in `ent` of the gradient of the `i`-th needed node.
+    /// The range in `ent` of the gradient of the `i`-th needed node (while it is alive).
     #[inline]
     fn range(&self, i: usize) -> (usize, usize) {
-        let lo = if i == 0 { 0 } else { self.end[i - 1] as usize };
-        (lo, self.end[i] as usize)
+        match self.start[i] {
+            EMPTY => (0, 0),
+            s => {
+                let s = s as usize;
+                (s + 1, s + 1 + self.ent[s].0 .0 as usize)
+            }
+        }
     }
 
     /// The gradient of the `i`-th needed node.
     fn gradient(&self, i: usize) -> &[(SymId, ExprId)] {
         let (lo, hi) = self.range(i);
         &self.ent[lo..hi]
+    }
+
+    /// Starts a gradient: pushes its header (filled by [`Sweep::finish`]) and returns where it is.
+    #[inline]
+    fn begin(&mut self) -> usize {
+        self.ent.push((SymId(0), self.zero));
+        self.ent.len() - 1
+    }
+
+    /// Ends the gradient of the `i`-th needed node begun at `header`; an empty one is not stored.
+    #[inline]
+    fn finish(&mut self, i: usize, header: usize) {
+        let len = self.ent.len() - header - 1;
+        if len == 0 {
+            self.ent.pop();
+            self.start[i] = EMPTY;
+        } else {
+            self.ent[header].0 = SymId(len as u32);
+            self.start[i] = header as u32;
+            self.live.push(i as u32);
+        }
+    }
+
+    /// One read of the gradient of the `i`-th needed node is done.
+    #[inline]
+    fn release(&mut self, i: usize) {
+        let u = &mut self.uses[i];
+        if *u == KEEP {
+            return;
+        }
+        *u -= 1;
+        if *u == 0 && self.start[i] != EMPTY {
+            self.dead += self.range(i).1 - self.start[i] as usize;
+        }
+    }
+
+    /// Moves the live gradients down over the dead ones once half of `ent` is dead.
+    fn maybe_compact(&mut self) {
+        if self.dead < self.min_compact.max(1) || self.dead * 2 < self.ent.len() {
+            return;
+        }
+        let mut to = 0;
+        let mut kept = 0;
+        for k in 0..self.live.len() {
+            let i = self.live[k] as usize;
+            if self.uses[i] == 0 {
+                continue;
+            }
+            let (lo, hi) = (self.start[i] as usize, self.range(i).1);
+            self.ent.copy_within(lo..hi, to);
+            self.start[i] = to as u32;
+            to += hi - lo;
+            self.live[kept] = i as u32;
+            kept += 1;
+        }
+        self.live.truncate(kept);
+        self.ent.truncate(to);
+        self.dead = 0;
     }
 
     /// One step of the walk over the union of two sorted gradients `ent[*ia..ea]` and
@@ -252,6 +341,18 @@ impl Arena {
         roots: &[ExprId],
         is_wrt: &mut dyn FnMut(SymId) -> bool,
     ) -> Result<SparseJacobian, DiffError> {
+        self.jacobian_compacting(roots, is_wrt, MIN_COMPACT)
+    }
+
+    /// [`Arena::jacobian`], compacting the stored gradients once at least `min_compact` entries
+    /// are dead (and half of them): tests compact after every node to check that it changes
+    /// nothing.
+    fn jacobian_compacting(
+        &mut self,
+        roots: &[ExprId],
+        is_wrt: &mut dyn FnMut(SymId) -> bool,
+        min_compact: usize,
+    ) -> Result<SparseJacobian, DiffError> {
         let zero = self.zero();
         let one = self.one();
         // The nodes whose derivative some root's derivative reads. Conditions of `if`, operands of
@@ -261,27 +362,24 @@ impl Arena {
         for &r in roots {
             needed.mark(r);
         }
-        needed.close_down(|m, e| match self.node(e) {
-            Node::Const(_)
-            | Node::Sym(_)
-            | Node::Time
-            | Node::Rel { .. }
-            | Node::Unary(Unary::Sign | Unary::Not, _)
-            | Node::Binary(Binary::And | Binary::Or, _, _) => {}
-            Node::Unary(_, a) => m.mark(a),
-            Node::Binary(_, a, b) | Node::If(_, a, b) => {
-                m.mark(a);
-                m.mark(b);
-            }
-            Node::Call { start, len, .. } => {
-                for &x in &self.args[start as usize..(start + len) as usize] {
-                    m.mark(x);
-                }
-            }
+        needed.close_down(|m, e| self.differentiated_children(e, |c| m.mark(c)));
+        let count = needed.count();
+        // The reads of each gradient (a child read twice by one parent counts twice).
+        let mut uses = vec![0u8; count];
+        let _ = needed.for_each(|m, n| {
+            self.differentiated_children(n, |c| {
+                let u = &mut uses[m.pos_of(c)];
+                *u = u.saturating_add(1);
+            });
+            Ok::<(), ()>(())
         });
         let mut sweep = Sweep {
             ent: Vec::new(),
-            end: Vec::with_capacity(needed.count()),
+            start: vec![EMPTY; count],
+            uses,
+            live: Vec::new(),
+            dead: 0,
+            min_compact,
             zero,
             one,
             partial_funcs: Vec::new(),
@@ -291,10 +389,17 @@ impl Arena {
             arg_partials: Vec::new(),
             terms: Vec::new(),
         };
+        for &r in roots {
+            sweep.uses[needed.pos_of(r)] = KEEP;
+        }
         // Children before parents: every child's gradient is known when its parent is swept.
         needed.for_each(|m, n| {
+            let i = m.pos_of(n);
+            let header = sweep.begin();
             self.jacobian_node(n, &mut sweep, m, is_wrt)?;
-            sweep.end.push(sweep.ent.len() as u32);
+            sweep.finish(i, header);
+            self.differentiated_children(n, |c| sweep.release(m.pos_of(c)));
+            sweep.maybe_compact();
             Ok(())
         })?;
         let mut row_ptr = Vec::with_capacity(roots.len() + 1);
@@ -305,6 +410,32 @@ impl Arena {
             row_ptr.push(entries.len());
         }
         Ok(SparseJacobian { row_ptr, entries })
+    }
+
+    /// Calls `f` for every child of `n` whose derivative the derivative of `n` reads, once per
+    /// occurrence: none for relations, conditions of `if` and piecewise-constant operations
+    /// (their partials are zero), so their subtrees are not differentiated unless shared with a
+    /// use that is.
+    #[inline]
+    fn differentiated_children(&self, n: ExprId, mut f: impl FnMut(ExprId)) {
+        match self.node(n) {
+            Node::Const(_)
+            | Node::Sym(_)
+            | Node::Time
+            | Node::Rel { .. }
+            | Node::Unary(Unary::Sign | Unary::Not, _)
+            | Node::Binary(Binary::And | Binary::Or, _, _) => {}
+            Node::Unary(_, a) => f(a),
+            Node::Binary(_, a, b) | Node::If(_, a, b) => {
+                f(a);
+                f(b);
+            }
+            Node::Call { start, len, .. } => {
+                for &x in &self.args[start as usize..(start + len) as usize] {
+                    f(x);
+                }
+            }
+        }
     }
 
     /// Appends the sparse gradient of `n` to `w.ent`, from the gradients of its children.
@@ -1436,6 +1567,20 @@ mod tests {
                 }
             }
         }
+        // Compacting the stored gradients after every node changes neither the result nor the
+        // arena.
+        let mut c_ar = g_ar.clone();
+        let mut n_ar = g_ar.clone();
+        let roots: Vec<ExprId> = exprs.iter().rev().chain(&exprs).copied().collect();
+        let compacted = c_ar
+            .jacobian_compacting(&roots, &mut |s| wanted.contains(&s), 0)
+            .unwrap();
+        let kept = n_ar
+            .jacobian_compacting(&roots, &mut |s| wanted.contains(&s), usize::MAX)
+            .unwrap();
+        assert_eq!(compacted, kept);
+        assert_eq!(c_ar.len(), n_ar.len());
+        assert!((0..c_ar.len()).all(|i| c_ar.node(ExprId(i as u32)) == n_ar.node(ExprId(i as u32))));
         // A root that is a wanted symbol, an unwanted one, and a constant.
         let x = ar.sym(SymId(0));
         let p = ar.sym(SymId(9));
