@@ -93,34 +93,54 @@ impl RelationTable {
     }
 }
 
+/// What an instruction computes, from its operands [`Instr::a`] and [`Instr::b`] and, for the
+/// three-operand kinds, the next word of [`Program::extra`].
 #[derive(Clone, Copy, Debug)]
-enum Instr {
-    Const(f64),
-    Load {
-        bank: u8,
-        index: u32,
-    },
+enum Op {
+    /// A constant: the bits of the `f64` are `a | b << 32`.
+    Const,
+    /// `banks[bank][a]`.
+    Load(u8),
+    /// The simulation time.
     Time,
-    Unary(Unary, u32),
-    Binary(Binary, u32, u32),
-    Rel {
-        op: RelOp,
-        a: u32,
-        b: u32,
-        frozen: u32,
-    },
-    Select(u32, u32, u32),
-    Call {
-        func: u32,
-        args: u32,
-        n: u32,
-    },
+    /// `op(reg a)`.
+    Unary(Unary),
+    /// `op(reg a, reg b)`.
+    Binary(Binary),
+    /// `op(reg a, reg b)` as 0 or 1; the next extra word is the relation's index in the frozen
+    /// relations, or `u32::MAX` when it is always evaluated live.
+    Rel(RelOp),
+    /// `reg a != 0 ? reg b : reg e` with `e` the next extra word.
+    Select,
+    /// The function at the next extra word applied to the registers `call_args[a..a + b]`.
+    Call,
+}
+
+/// One instruction in 12 bytes: a Jacobian program of a large model has tens of millions,
+/// alive at the compile's peak memory, and an enum with an `f64` or three operands inline would
+/// take 16. The rare third operand goes to [`Program::extra`], read in instruction order.
+#[derive(Clone, Copy, Debug)]
+struct Instr {
+    op: Op,
+    a: u32,
+    b: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<Instr>() == 12);
+
+impl Instr {
+    fn new(op: Op, a: u32, b: u32) -> Self {
+        Self { op, a, b }
+    }
 }
 
 /// A compiled, allocation-free evaluator of several expressions at once.
 #[derive(Clone)]
 pub struct Program {
     instrs: Vec<Instr>,
+    /// The third operands of [`Op::Rel`], [`Op::Select`] and [`Op::Call`] instructions, one per
+    /// such instruction, in program order.
+    extra: Vec<u32>,
     outputs: Vec<u32>,
     call_args: Vec<u32>,
     funcs: Vec<Arc<dyn ExternalFunction>>,
@@ -296,6 +316,7 @@ impl Program {
         // rank in the reachable set.
         let mut marks = Marks::reachable(arena, outputs);
         let mut instrs = Vec::with_capacity(marks.count());
+        let mut extra = Vec::new();
         let mut call_args = Vec::new();
         let mut funcs: Vec<Arc<dyn ExternalFunction>> = Vec::new();
         let mut func_index: Vec<u32> = Vec::new();
@@ -303,29 +324,27 @@ impl Program {
         marks.for_each(|marks, e| {
             let r = |x: ExprId| marks.pos_of(x) as u32;
             let ins = match arena.node(e) {
-                Node::Const(bits) => Instr::Const(f64::from_bits(bits)),
+                Node::Const(bits) => Instr::new(Op::Const, bits as u32, (bits >> 32) as u32),
                 Node::Sym(s) => {
                     let sl = slot(s).ok_or(ProgramError::UnboundSymbol(s))?;
-                    Instr::Load {
-                        bank: sl.bank,
-                        index: sl.index,
-                    }
+                    Instr::new(Op::Load(sl.bank), sl.index, 0)
                 }
-                Node::Time => Instr::Time,
-                Node::Unary(op, a) => Instr::Unary(op, r(a)),
-                Node::Binary(op, a, b) => Instr::Binary(op, r(a), r(b)),
-                Node::Rel { op, a, b, event } => Instr::Rel {
-                    op,
-                    a: r(a),
-                    b: r(b),
+                Node::Time => Instr::new(Op::Time, 0, 0),
+                Node::Unary(op, a) => Instr::new(Op::Unary(op), r(a), 0),
+                Node::Binary(op, a, b) => Instr::new(Op::Binary(op), r(a), r(b)),
+                Node::Rel { op, a, b, event } => {
                     // Only event relations are in the table.
-                    frozen: if event {
+                    extra.push(if event {
                         relations.index_of(e).unwrap_or(u32::MAX)
                     } else {
                         u32::MAX
-                    },
-                },
-                Node::If(c, a, b) => Instr::Select(r(c), r(a), r(b)),
+                    });
+                    Instr::new(Op::Rel(op), r(a), r(b))
+                }
+                Node::If(c, a, b) => {
+                    extra.push(r(b));
+                    Instr::new(Op::Select, r(c), r(a))
+                }
                 Node::Call { func, .. } => {
                     let k = func.0 as usize;
                     if func_index.len() <= k {
@@ -339,11 +358,8 @@ impl Program {
                     let start = call_args.len() as u32;
                     call_args.extend(args.iter().map(|&a| r(a)));
                     max_args = max_args.max(args.len());
-                    Instr::Call {
-                        func: func_index[k],
-                        args: start,
-                        n: args.len() as u32,
-                    }
+                    extra.push(func_index[k]);
+                    Instr::new(Op::Call, start, args.len() as u32)
                 }
             };
             instrs.push(ins);
@@ -352,6 +368,7 @@ impl Program {
         let outputs = outputs.iter().map(|&o| marks.pos_of(o) as u32).collect();
         Ok(Program {
             instrs,
+            extra,
             outputs,
             call_args,
             funcs,
@@ -395,31 +412,40 @@ impl Program {
     /// programming errors of the caller, not input errors.
     pub fn eval(&self, ws: &mut Workspace, ctx: &EvalContext<'_>, out: &mut [f64]) {
         let regs = &mut ws.regs[..self.instrs.len()];
+        // The next word of `extra`.
+        let mut x = 0;
         for i in 0..self.instrs.len() {
-            let v = match self.instrs[i] {
-                Instr::Const(c) => c,
-                Instr::Load { bank, index } => ctx.banks[bank as usize][index as usize],
-                Instr::Time => ctx.time,
-                Instr::Unary(op, a) => eval_unary(op, regs[a as usize]),
-                Instr::Binary(op, a, b) => eval_binary(op, regs[a as usize], regs[b as usize]),
-                Instr::Rel { op, a, b, frozen } => {
+            let Instr { op, a, b } = self.instrs[i];
+            let v = match op {
+                Op::Const => f64::from_bits(u64::from(a) | (u64::from(b) << 32)),
+                Op::Load(bank) => ctx.banks[bank as usize][a as usize],
+                Op::Time => ctx.time,
+                Op::Unary(op) => eval_unary(op, regs[a as usize]),
+                Op::Binary(op) => eval_binary(op, regs[a as usize], regs[b as usize]),
+                Op::Rel(op) => {
+                    let frozen = self.extra[x];
+                    x += 1;
                     let holds = match (ctx.relations, frozen) {
                         (Some(state), k) if k != u32::MAX => state[k as usize],
                         _ => op.holds(regs[a as usize], regs[b as usize]),
                     };
                     f64::from(u8::from(holds))
                 }
-                Instr::Select(c, a, b) => {
-                    if regs[c as usize] != 0.0 {
-                        regs[a as usize]
-                    } else {
+                Op::Select => {
+                    let e = self.extra[x];
+                    x += 1;
+                    if regs[a as usize] != 0.0 {
                         regs[b as usize]
+                    } else {
+                        regs[e as usize]
                     }
                 }
-                Instr::Call { func, args, n } => {
-                    let argv = &mut ws.args[..n as usize];
+                Op::Call => {
+                    let func = self.extra[x];
+                    x += 1;
+                    let argv = &mut ws.args[..b as usize];
                     for (k, slot) in argv.iter_mut().enumerate() {
-                        *slot = regs[self.call_args[args as usize + k] as usize];
+                        *slot = regs[self.call_args[a as usize + k] as usize];
                     }
                     self.funcs[func as usize].eval(argv)
                 }
@@ -467,6 +493,68 @@ mod tests {
                 Ok::<(), ()>(())
             });
             assert_eq!(got, want);
+        }
+    }
+
+    /// Every instruction kind (the three-operand ones read their third operand in order) gives
+    /// the interpreter's value, bit for bit.
+    #[test]
+    fn every_instruction_kind_matches_interpreter() {
+        let mut ar = Arena::new();
+        let x = ar.sym(SymId(0));
+        let y = ar.sym(SymId(1));
+        let t = ar.time();
+        let c = ar.constant(-1.25e-3);
+        let f = Arc::new(crate::FnExternal::new(
+            "f",
+            3,
+            |a| a[0] * a[1] - a[2],
+            vec![None, None, None],
+        ));
+        let call = ar.call(f, &[x, y, t]).unwrap();
+        let live = ar.relation(RelOp::Lt, x, y, false);
+        let event = ar.relation(RelOp::Gt, y, c, true);
+        let s1 = ar.if_then_else(live, call, c);
+        let s2 = ar.if_then_else(event, x, s1);
+        let e = ar.unary(Unary::Exp, y);
+        let p = ar.pow(x, e);
+        let m = ar.binary(Binary::Max, p, s2);
+        let roots = [m, s1, s2, live, event, c, t, call];
+        let rel = RelationTable::collect(&ar, &roots);
+        let prog = Program::compile(
+            &ar,
+            &roots,
+            &mut |s| {
+                Some(Slot {
+                    bank: 0,
+                    index: s.0,
+                })
+            },
+            &rel,
+        )
+        .unwrap();
+        let mut ws = prog.workspace();
+        let mut out = [0.0; 8];
+        for (xv, yv, tv) in [(0.5, 1.5, 0.25), (2.0, -0.5, 3.0), (1.0, 1.0, 0.0)] {
+            let bank = [xv, yv];
+            let banks: [&[f64]; 1] = [&bank];
+            prog.eval(
+                &mut ws,
+                &EvalContext {
+                    banks: &banks,
+                    time: tv,
+                    relations: None,
+                },
+                &mut out,
+            );
+            for (k, &r) in roots.iter().enumerate() {
+                let want = ar.eval(r, &mut |s| bank[s.0 as usize], tv);
+                assert_eq!(
+                    out[k].to_bits(),
+                    want.to_bits(),
+                    "root {k} at {xv}, {yv}, {tv}"
+                );
+            }
         }
     }
 
