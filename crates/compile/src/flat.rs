@@ -48,8 +48,9 @@ pub struct SymInfo {
 #[derive(Clone, Debug, Default)]
 pub struct SymNames {
     text: String,
-    /// One past the last byte of each name in `text`.
-    ends: Vec<usize>,
+    /// One past the last byte of each name in `text`; 32 bits (a model with millions of symbols
+    /// has far less than 4 GiB of names), half the size of `usize` offsets.
+    ends: Vec<u32>,
 }
 
 impl SymNames {
@@ -65,8 +66,8 @@ impl SymNames {
 
     /// Name `i`, if there is one.
     pub fn get(&self, i: usize) -> Option<&str> {
-        let end = *self.ends.get(i)?;
-        let start = if i == 0 { 0 } else { self.ends[i - 1] };
+        let end = *self.ends.get(i)? as usize;
+        let start = if i == 0 { 0 } else { self.ends[i - 1] as usize };
         Some(&self.text[start..end])
     }
 
@@ -75,19 +76,25 @@ impl SymNames {
         for p in parts {
             self.text.push_str(p);
         }
-        self.ends.push(self.text.len());
+        self.push_end();
     }
 
     /// Appends `prefix`, name `i` and `suffix` as a new name (`der(x)` from `x`).
     fn push_around(&mut self, prefix: &str, i: usize, suffix: &str) {
-        let end = self.ends.get(i).copied().unwrap_or(0);
-        let start = if i == 0 { 0 } else { self.ends[i - 1] };
+        let end = self.ends.get(i).map_or(0, |&e| e as usize);
+        let start = if i == 0 { 0 } else { self.ends[i - 1] as usize };
         // A copy of the base name (String::extend_from_within needs a newer Rust than ours).
         let base = self.text[start..end].to_owned();
         self.text.push_str(prefix);
         self.text.push_str(&base);
         self.text.push_str(suffix);
-        self.ends.push(self.text.len());
+        self.push_end();
+    }
+
+    /// Ends the name written last.
+    fn push_end(&mut self) {
+        let end = u32::try_from(self.text.len()).expect("symbol names beyond 4 GiB");
+        self.ends.push(end);
     }
 
     /// Room for `names` more names of about `bytes_each` bytes.
@@ -158,6 +165,9 @@ pub struct FlatModel {
     /// Connection equations that are aliases or zeros, in the order they were generated (after
     /// every equation in [`FlatModel::equations`]); alias elimination consumes them.
     pub connection_aliases: Vec<ConnectionAlias>,
+    /// The attributes of derivative symbols by the unit and nominal value of the differentiated
+    /// symbol: shared like other attributes (one per state would be about 120 bytes each).
+    der_attrs: FxHashMap<(Arc<str>, Option<u64>), Arc<VarAttrs>>,
 }
 
 /// A connection equation that is an alias, `a = b` or `a = -b`, or a zero, `a = 0`, kept as data
@@ -389,13 +399,22 @@ impl FlatModel {
         if let Some(d) = self.syms[s.0 as usize].der {
             return d;
         }
-        let base = &self.syms[s.0 as usize];
-        let mut attrs = VarAttrs::new(&format!("{}/s", base.attrs.unit));
-        attrs.nominal = base.attrs.nominal;
+        let base = &self.syms[s.0 as usize].attrs;
+        let key = (base.unit.clone(), base.nominal.map(f64::to_bits));
+        let attrs = match self.der_attrs.get(&key) {
+            Some(a) => a.clone(),
+            None => {
+                let mut attrs = VarAttrs::new(&format!("{}/s", base.unit));
+                attrs.nominal = base.nominal;
+                let a = Arc::new(attrs);
+                self.der_attrs.insert(key, a.clone());
+                a
+            }
+        };
         let d = SymId(self.syms.len() as u32);
         self.syms.push(SymInfo {
             role: Role::Derivative { of: s },
-            attrs: Arc::new(attrs),
+            attrs,
             der: None,
         });
         self.names.push_around("der(", s.0 as usize, ")");
