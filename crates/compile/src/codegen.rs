@@ -118,7 +118,9 @@ pub struct CompiledModel {
     pub stats: CompileStats,
 }
 
-/// Generates the programs for `dae`.
+/// Generates the programs for `dae`. `replacement` gives, by symbol, the expression of every
+/// eliminated variable (for the outputs and initial equations); it is dropped as soon as those
+/// are built, before the programs compile.
 ///
 /// # Errors
 /// When a symbol cannot be bound (an internal error) or differentiation fails.
@@ -126,7 +128,7 @@ pub fn generate(
     mut flat: FlatModel,
     dae: Dae,
     structure: Dae,
-    replacement: &[Option<ExprId>],
+    replacement: Vec<Option<ExprId>>,
     mut stats: CompileStats,
 ) -> Result<CompiledModel, CompileError> {
     let n = dae.columns.len();
@@ -283,6 +285,9 @@ pub fn generate(
             replacement.get(s.0 as usize).copied().flatten()
         })
     };
+    // Eight bytes per symbol, no reader left: not kept through the programs' compilation, the
+    // compile's peak.
+    drop(replacement);
     let init_origin: Vec<EqOrigin> = flat
         .initial_equations
         .iter()

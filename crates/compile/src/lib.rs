@@ -113,7 +113,7 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
     stats.arena_nodes.push(("causalize", flat.arena.len()));
     let t = Instant::now();
     let mut compiled =
-        codegen::generate(flat, reduced, dae, &replacement, stats).map_err(|e| vec![e])?;
+        codegen::generate(flat, reduced, dae, replacement, stats).map_err(|e| vec![e])?;
     compiled
         .stats
         .timings
