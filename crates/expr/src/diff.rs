@@ -8,27 +8,30 @@ use crate::scratch::Scratch;
 /// Sparse partial derivatives of several expressions (see [`Arena::jacobian`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SparseJacobian {
-    row_ptr: Vec<usize>,
+    /// The range of each row in `entries` (rows are stored in the order their roots were swept;
+    /// a repeated root's rows share one range).
+    rows: Vec<(u32, u32)>,
     entries: Vec<(SymId, ExprId)>,
 }
 
 impl SparseJacobian {
     /// Number of rows (roots).
     pub fn n_rows(&self) -> usize {
-        self.row_ptr.len().saturating_sub(1)
+        self.rows.len()
     }
 
     /// The nonzero partials `(symbol, derivative)` of row `i`, ascending by symbol.
     pub fn row(&self, i: usize) -> &[(SymId, ExprId)] {
-        &self.entries[self.row_ptr[i]..self.row_ptr[i + 1]]
+        let (lo, hi) = self.rows[i];
+        &self.entries[lo as usize..hi as usize]
     }
 }
 
 /// `Sweep::start` of a node whose gradient is empty (nothing stored).
 const EMPTY: u32 = u32::MAX;
 
-/// `Sweep::uses` of a node whose gradient is kept to the end: a root's, or one read by too many
-/// parents to count in a byte.
+/// `Sweep::uses` of a node whose gradient is kept to the end: one read by too many parents to
+/// count in a byte.
 const KEEP: u8 = u8::MAX;
 
 /// Entries of `Sweep::ent` below which no compaction runs (it would free too little to pay).
@@ -98,7 +101,8 @@ impl Sweep {
         self.ent.len() - 1
     }
 
-    /// Ends the gradient of the `i`-th needed node begun at `header`; an empty one is not stored.
+    /// Ends the gradient of the `i`-th needed node begun at `header`; an empty one is not stored,
+    /// and one no parent reads (a root's, copied out before the next compaction) is dead at once.
     #[inline]
     fn finish(&mut self, i: usize, header: usize) {
         let len = self.ent.len() - header - 1;
@@ -109,6 +113,9 @@ impl Sweep {
             self.ent[header].0 = SymId(len as u32);
             self.start[i] = header as u32;
             self.live.push(i as u32);
+            if self.uses[i] == 0 {
+                self.dead += len + 1;
+            }
         }
     }
 
@@ -389,27 +396,43 @@ impl Arena {
             arg_partials: Vec::new(),
             terms: Vec::new(),
         };
-        for &r in roots {
-            sweep.uses[needed.pos_of(r)] = KEEP;
-        }
+        // `(position, root index)` of the roots in sweep order: a root's gradient is copied out as
+        // soon as it is made, so that it does not stay among the stored gradients to the end.
+        let mut root_at: Vec<(u32, u32)> = roots
+            .iter()
+            .enumerate()
+            .map(|(k, &r)| (needed.pos_of(r) as u32, k as u32))
+            .collect();
+        root_at.sort_unstable();
+        let mut next_root = 0;
+        let mut rows = vec![(0u32, 0u32); roots.len()];
+        let mut entries = Vec::new();
         // Children before parents: every child's gradient is known when its parent is swept.
         needed.for_each(|m, n| {
             let i = m.pos_of(n);
             let header = sweep.begin();
             self.jacobian_node(n, &mut sweep, m, is_wrt)?;
             sweep.finish(i, header);
+            if root_at
+                .get(next_root)
+                .is_some_and(|&(p, _)| p as usize == i)
+            {
+                let lo = entries.len() as u32;
+                entries.extend_from_slice(sweep.gradient(i));
+                let hi = entries.len() as u32;
+                while root_at
+                    .get(next_root)
+                    .is_some_and(|&(p, _)| p as usize == i)
+                {
+                    rows[root_at[next_root].1 as usize] = (lo, hi);
+                    next_root += 1;
+                }
+            }
             self.differentiated_children(n, |c| sweep.release(m.pos_of(c)));
             sweep.maybe_compact();
             Ok(())
         })?;
-        let mut row_ptr = Vec::with_capacity(roots.len() + 1);
-        let mut entries = Vec::new();
-        row_ptr.push(0);
-        for &r in roots {
-            entries.extend_from_slice(sweep.gradient(needed.pos_of(r)));
-            row_ptr.push(entries.len());
-        }
-        Ok(SparseJacobian { row_ptr, entries })
+        Ok(SparseJacobian { rows, entries })
     }
 
     /// Calls `f` for every child of `n` whose derivative the derivative of `n` reads, once per
