@@ -170,86 +170,6 @@ pub fn generate(
         ))
     };
 
-    // Jacobian entries.
-    // Jacobian entries: every residual's partials over the unknowns it reads, from one forward
-    // sweep over the union of the residuals, so subexpressions shared by several rows are
-    // differentiated once (the same expressions as `diff` per entry; constant-zero partials are
-    // left out).
-    // The sweep marks nodes in its own bitsets: the traversal buffers the earlier stages left in
-    // the arena (8 bytes per node) are dead weight at the sweep, which is the compile's peak.
-    flat.arena.release_scratch();
-    let jac = flat
-        .arena
-        .jacobian(&residuals, &mut |s| dae.access.contains_key(s))
-        .map_err(|e| CompileError::Internal(e.to_string()))?;
-    // The entries as `(row, column)` pairs and their expressions in output order (the `dF/dy`
-    // entries, then the `dF/dy'` ones), in 32 bits: these vectors are alive at the compile's
-    // peak, with millions of entries for a large model.
-    let mut y_entries: Vec<(u32, u32)> = Vec::new();
-    let mut yp_entries: Vec<(u32, u32)> = Vec::new();
-    let mut jac_exprs: Vec<ExprId> = Vec::new();
-    for want_y in [true, false] {
-        for i in 0..residuals.len() {
-            for &(s, d) in jac.row(i) {
-                let (is_y, c) = match dae.access.get(s) {
-                    Some(Access::Y(c)) => (true, c),
-                    Some(Access::Yp(c)) => (false, c),
-                    None => unreachable!("the Jacobian is taken over read symbols only"),
-                };
-                if is_y != want_y {
-                    continue;
-                }
-                if is_y {
-                    y_entries.push((i as u32, c));
-                } else {
-                    yp_entries.push((i as u32, c));
-                }
-                jac_exprs.push(d);
-            }
-        }
-    }
-    drop(jac);
-    // The CSC pattern: the rows of each column by a counting sort into one array (instead of a
-    // vector per column), then sorted and deduplicated per column (a `dF/dy` and a `dF/dy'` entry
-    // of the same row and column share a position).
-    let mut col_ptr = vec![0usize; n + 1];
-    for &(_, c) in y_entries.iter().chain(&yp_entries) {
-        col_ptr[c as usize + 1] += 1;
-    }
-    for c in 0..n {
-        col_ptr[c + 1] += col_ptr[c];
-    }
-    let mut rows = vec![0u32; col_ptr[n]];
-    let mut fill = col_ptr[..n].to_vec();
-    for &(i, c) in y_entries.iter().chain(&yp_entries) {
-        rows[fill[c as usize]] = i;
-        fill[c as usize] += 1;
-    }
-    drop(fill);
-    let mut row_idx = Vec::with_capacity(rows.len());
-    let mut start = 0;
-    for c in 0..n {
-        let col = &mut rows[start..col_ptr[c + 1]];
-        start = col_ptr[c + 1];
-        col.sort_unstable();
-        let first = row_idx.len();
-        for &i in col.iter() {
-            if row_idx.len() == first || row_idx.last() != Some(&(i as usize)) {
-                row_idx.push(i as usize);
-            }
-        }
-        col_ptr[c + 1] = row_idx.len();
-    }
-    drop(rows);
-    row_idx.shrink_to_fit();
-    let pos = |i: u32, c: u32| -> u32 {
-        let (a, b) = (col_ptr[c as usize], col_ptr[c as usize + 1]);
-        (a + row_idx[a..b].binary_search(&(i as usize)).unwrap_or(0)) as u32
-    };
-    let jac_y_pos: Vec<u32> = y_entries.iter().map(|&(i, c)| pos(i, c)).collect();
-    drop(y_entries);
-    let jac_yp_pos: Vec<u32> = yp_entries.iter().map(|&(i, c)| pos(i, c)).collect();
-    drop(yp_entries);
     let indicator_exprs = relations.indicators(&mut flat.arena);
 
     // Outputs: every variable of the model (kept or eliminated), in creation order; internal
@@ -329,18 +249,30 @@ pub fn generate(
     // the compilation's peak. A later query or new node makes them again.
     flat.arena.release_scratch();
     flat.arena.release_interning();
-    // The Jacobian program (usually the largest) compiles on a second thread while this one
-    // compiles the rest, in the order their errors were reported before.
-    let [residual, jacobian, indicators, outputs, init_residual, init_jacobian] = {
+    // The residual program first: the Jacobian is derived from its instructions (forward-mode
+    // differentiation of the tape, `Program::jacobian`) on a second thread while this one
+    // compiles the other programs, in the order their errors were reported before. Deriving
+    // it from the program instead of the expression DAG makes no expression nodes: for a large
+    // model the symbolic Jacobian was most of the compile's work and memory.
+    let bound = |p: Result<Program, t2t_expr::ProgramError>| {
+        p.map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))
+    };
+    let (residual, tape, [indicators, outputs, init_residual, init_jacobian]) = {
         let arena = &flat.arena;
         let relations = &relations;
         let slot_of = &slot_of;
         let compile =
             move |roots: &[ExprId]| Program::compile(arena, roots, &mut |s| slot_of(s), relations);
-        let (jacobian, rest) = std::thread::scope(|scope| {
-            let jac = scope.spawn(|| compile(&jac_exprs));
+        let residual = bound(compile(&residuals))?;
+        // Partials by `dF/dy` column `c` (key `c`) and `dF/dy'` column `c` (key `n + c`).
+        let mut key = |sl: Slot| match sl.bank {
+            BANK_Y => Some(sl.index),
+            BANK_YP => Some(n as u32 + sl.index),
+            _ => None,
+        };
+        let (tape, rest) = std::thread::scope(|scope| {
+            let jac = scope.spawn(|| residual.jacobian(&mut key));
             let rest = [
-                compile(&residuals),
                 compile(&indicator_exprs),
                 compile(&output_exprs),
                 compile(&init_res),
@@ -348,22 +280,82 @@ pub fn generate(
             ];
             (jac.join(), rest)
         });
-        let jacobian = jacobian.map_err(|_| {
-            CompileError::Internal("compiling the Jacobian program panicked".into())
-        })?;
-        let [residual, indicators, outputs, init_residual, init_jacobian] = rest;
-        let bound = |p: Result<Program, t2t_expr::ProgramError>| {
-            p.map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))
-        };
-        [
-            bound(residual)?,
-            bound(jacobian)?,
-            bound(indicators)?,
-            bound(outputs)?,
-            bound(init_residual)?,
-            bound(init_jacobian)?,
-        ]
+        let tape = tape
+            .map_err(|_| CompileError::Internal("deriving the Jacobian program panicked".into()))?;
+        let [indicators, outputs, init_residual, init_jacobian] = rest;
+        (
+            residual,
+            tape,
+            [
+                bound(indicators)?,
+                bound(outputs)?,
+                bound(init_residual)?,
+                bound(init_jacobian)?,
+            ],
+        )
     };
+    // The entries as `(row, column)` pairs in output order: the `dF/dy` entries, then the
+    // `dF/dy'` ones (in 32 bits: millions of entries for a large model).
+    let mut y_entries: Vec<(u32, u32)> = Vec::new();
+    let mut yp_entries: Vec<(u32, u32)> = Vec::new();
+    let mut order: Vec<usize> = Vec::with_capacity(tape.entries.len());
+    for want_y in [true, false] {
+        for (k, &(row, key)) in tape.entries.iter().enumerate() {
+            let is_y = (key as usize) < n;
+            if is_y != want_y {
+                continue;
+            }
+            if is_y {
+                y_entries.push((row, key));
+            } else {
+                yp_entries.push((row, key - n as u32));
+            }
+            order.push(k);
+        }
+    }
+    let jacobian = tape.program.reorder_outputs(&order);
+    drop(order);
+    // The CSC pattern: the rows of each column by a counting sort into one array (instead of a
+    // vector per column), then sorted and deduplicated per column (a `dF/dy` and a `dF/dy'` entry
+    // of the same row and column share a position).
+    let mut col_ptr = vec![0usize; n + 1];
+    for &(_, c) in y_entries.iter().chain(&yp_entries) {
+        col_ptr[c as usize + 1] += 1;
+    }
+    for c in 0..n {
+        col_ptr[c + 1] += col_ptr[c];
+    }
+    let mut rows = vec![0u32; col_ptr[n]];
+    let mut fill = col_ptr[..n].to_vec();
+    for &(i, c) in y_entries.iter().chain(&yp_entries) {
+        rows[fill[c as usize]] = i;
+        fill[c as usize] += 1;
+    }
+    drop(fill);
+    let mut row_idx = Vec::with_capacity(rows.len());
+    let mut start = 0;
+    for c in 0..n {
+        let col = &mut rows[start..col_ptr[c + 1]];
+        start = col_ptr[c + 1];
+        col.sort_unstable();
+        let first = row_idx.len();
+        for &i in col.iter() {
+            if row_idx.len() == first || row_idx.last() != Some(&(i as usize)) {
+                row_idx.push(i as usize);
+            }
+        }
+        col_ptr[c + 1] = row_idx.len();
+    }
+    drop(rows);
+    row_idx.shrink_to_fit();
+    let pos = |i: u32, c: u32| -> u32 {
+        let (a, b) = (col_ptr[c as usize], col_ptr[c as usize + 1]);
+        (a + row_idx[a..b].binary_search(&(i as usize)).unwrap_or(0)) as u32
+    };
+    let jac_y_pos: Vec<u32> = y_entries.iter().map(|&(i, c)| pos(i, c)).collect();
+    drop(y_entries);
+    let jac_yp_pos: Vec<u32> = yp_entries.iter().map(|&(i, c)| pos(i, c)).collect();
+    drop(yp_entries);
 
     let names: Vec<String> = dae.columns.iter().map(|&s| flat.name_of(s)).collect();
     let y0: Vec<f64> = dae

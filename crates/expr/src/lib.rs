@@ -30,7 +30,9 @@ pub use arena::{
 pub use diff::{DiffError, SparseJacobian};
 pub use external::{max_partial_error, ExternalFunction, FnExternal};
 pub use function::{ExprFunction, FunctionError};
-pub use program::{EvalContext, Program, ProgramError, RelationTable, Slot, Workspace};
+pub use program::{
+    EvalContext, Program, ProgramError, ProgramJacobian, RelationTable, Slot, Workspace,
+};
 pub use table::{Extrapolation, Table1D, Table2D, TableError};
 
 /// The closest name to `name` among `candidates` by edit distance, if one is close enough to be a

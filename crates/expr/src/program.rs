@@ -16,6 +16,9 @@ use rustc_hash::FxHashMap;
 use crate::arena::{eval_binary, eval_unary, Arena, Binary, ExprId, Node, RelOp, SymId, Unary};
 use crate::external::ExternalFunction;
 
+mod tape;
+pub use tape::ProgramJacobian;
+
 /// Where a symbol's value is read from: `banks[bank][index]`.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Hash)]
 pub struct Slot {

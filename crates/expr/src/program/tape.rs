@@ -1,0 +1,875 @@
+//! The exact sparse Jacobian of a [`Program`], derived from its instructions.
+//!
+//! [`Program::jacobian`] runs forward-mode differentiation over the instruction tape: each
+//! register gets a sparse gradient (its partials with respect to the inputs the caller
+//! differentiates by, sorted by their dense keys), built from its operands' gradients by the
+//! same rules as the symbolic derivative ([`crate::Arena::diff`]), and every partial that is
+//! not structurally zero becomes instructions of a new program appended after a copy of the
+//! original's. A dead-code pass then keeps only what the partials read.
+//!
+//! Why not differentiate the expression DAG: for a large model the symbolic Jacobian is the
+//! bulk of compile work and memory (every partial an interned node, then compiled to the same
+//! instructions). Working on the tape creates no nodes, hashes nothing and needs only the
+//! program's own memory; the partials are the same expressions (the same operations on the
+//! same values, so equal up to the association of sums of several terms), and subexpressions
+//! shared by many rows are differentiated once, as in the symbolic sweep.
+
+use std::sync::Arc;
+
+use super::{Instr, Op, Program, Slot};
+use crate::arena::{Binary, RelOp, Unary};
+use crate::external::ExternalFunction;
+
+/// A partial: the constant 1 (a symbol's derivative by itself, not materialized unless needed)
+/// or a register.
+const ONE: u32 = u32::MAX;
+
+/// The Jacobian of a program's outputs.
+#[derive(Debug, Clone)]
+pub struct ProgramJacobian {
+    /// One output per entry of [`ProgramJacobian::entries`], in that order.
+    pub program: Program,
+    /// `(output of the original program, key of the input)` of each partial, ordered by output
+    /// and, within an output, by ascending key; partials that are zero by structure are absent.
+    pub entries: Vec<(u32, u32)>,
+}
+
+/// The instruction list being extended.
+struct Emitter {
+    instrs: Vec<Instr>,
+    extra: Vec<u32>,
+    call_args: Vec<u32>,
+    funcs: Vec<Arc<dyn ExternalFunction>>,
+    max_args: usize,
+    /// Registers of constants made so far, by bit pattern (few distinct values: 1, -1, 2, ...).
+    consts: Vec<(u64, u32)>,
+}
+
+impl Emitter {
+    fn push(&mut self, op: Op, a: u32, b: u32) -> u32 {
+        let r = self.instrs.len() as u32;
+        self.instrs.push(Instr::new(op, a, b));
+        r
+    }
+
+    fn constant(&mut self, v: f64) -> u32 {
+        let bits = v.to_bits();
+        if let Some(&(_, r)) = self.consts.iter().find(|&&(b, _)| b == bits) {
+            return r;
+        }
+        let r = self.push(Op::Const, bits as u32, (bits >> 32) as u32);
+        self.consts.push((bits, r));
+        r
+    }
+
+    /// The register of partial `v`.
+    fn reg(&mut self, v: u32) -> u32 {
+        if v == ONE {
+            self.constant(1.0)
+        } else {
+            v
+        }
+    }
+
+    fn unary(&mut self, op: Unary, a: u32) -> u32 {
+        self.push(Op::Unary(op), a, 0)
+    }
+
+    fn binary(&mut self, op: Binary, a: u32, b: u32) -> u32 {
+        self.push(Op::Binary(op), a, b)
+    }
+
+    /// `f * v` for a register `f` and a partial `v`.
+    fn scale(&mut self, f: u32, v: u32) -> u32 {
+        if v == ONE {
+            f
+        } else {
+            self.binary(Binary::Mul, v, f)
+        }
+    }
+
+    /// `v / f` for a partial `v` and a register `f`.
+    fn divide(&mut self, v: u32, f: u32) -> u32 {
+        let v = self.reg(v);
+        self.binary(Binary::Div, v, f)
+    }
+
+    fn neg(&mut self, v: u32) -> u32 {
+        if v == ONE {
+            self.constant(-1.0)
+        } else {
+            self.unary(Unary::Neg, v)
+        }
+    }
+
+    /// `x + y` of two optional partials (`None` is zero).
+    fn add(&mut self, x: Option<u32>, y: Option<u32>) -> Option<u32> {
+        match (x, y) {
+            (None, v) | (v, None) => v,
+            (Some(ONE), Some(ONE)) => Some(self.constant(2.0)),
+            (Some(a), Some(b)) => {
+                let (a, b) = (self.reg(a), self.reg(b));
+                Some(self.binary(Binary::Add, a, b))
+            }
+        }
+    }
+
+    /// `x - y` of two optional partials; the same partial twice is zero.
+    fn sub(&mut self, x: Option<u32>, y: Option<u32>) -> Option<u32> {
+        match (x, y) {
+            (v, None) => v,
+            (None, Some(b)) => Some(self.neg(b)),
+            (Some(a), Some(b)) if a == b => None,
+            (Some(a), Some(b)) => {
+                let (a, b) = (self.reg(a), self.reg(b));
+                Some(self.binary(Binary::Sub, a, b))
+            }
+        }
+    }
+
+    fn select(&mut self, c: u32, x: Option<u32>, y: Option<u32>) -> Option<u32> {
+        if x == y {
+            return x;
+        }
+        let a = match x {
+            Some(v) => self.reg(v),
+            None => self.constant(0.0),
+        };
+        let b = match y {
+            Some(v) => self.reg(v),
+            None => self.constant(0.0),
+        };
+        self.extra.push(b);
+        Some(self.push(Op::Select, c, a))
+    }
+
+    /// A call of `f` on the argument registers `call_args[start..start + len]` of this program.
+    fn call(&mut self, f: u32, start: u32, len: u32) -> u32 {
+        self.extra.push(f);
+        self.push(Op::Call, start, len)
+    }
+
+    fn func_index(&mut self, f: &Arc<dyn ExternalFunction>) -> u32 {
+        if let Some(k) = self.funcs.iter().position(|g| Arc::ptr_eq(g, f)) {
+            return k as u32;
+        }
+        self.funcs.push(f.clone());
+        (self.funcs.len() - 1) as u32
+    }
+}
+
+impl Program {
+    /// The exact Jacobian of this program's outputs with respect to the inputs for which
+    /// `key(slot)` gives a key (see the module documentation): a program computing every partial
+    /// that is not zero by structure, and which output and key each one is.
+    ///
+    /// Keys order the partials of an output and must be distinct per slot; event relations keep
+    /// their frozen values (a derivative is taken between events), and `min`/`max` select the
+    /// branch by a live comparison, as the symbolic derivative does.
+    pub fn jacobian(&self, key: &mut dyn FnMut(Slot) -> Option<u32>) -> ProgramJacobian {
+        self.jacobian_compacting(key, 1 << 16)
+    }
+
+    /// [`Program::jacobian`], compacting the gradients whenever they reach `min_compact` entries
+    /// or twice what the last compaction kept.
+    fn jacobian_compacting(
+        &self,
+        key: &mut dyn FnMut(Slot) -> Option<u32>,
+        min_compact: usize,
+    ) -> ProgramJacobian {
+        let n = self.instrs.len();
+        let mut em = Emitter {
+            instrs: self.instrs.clone(),
+            extra: self.extra.clone(),
+            call_args: self.call_args.clone(),
+            funcs: self.funcs.clone(),
+            max_args: self.max_args,
+            consts: Vec::new(),
+        };
+        // Gradients in one list: register `r`'s entries are `ent[span[r].0..span[r].1]`. A
+        // gradient is dead after the last instruction reading its register (outputs' live to the
+        // end); when the list has doubled since the last compaction, the live ones move to its
+        // front, so it holds about the live gradients instead of all of them.
+        let last_use = self.last_uses();
+        let mut ent: Vec<(u32, u32)> = Vec::new();
+        let mut span: Vec<(u32, u32)> = Vec::with_capacity(n);
+        let mut alive: Vec<u32> = Vec::new();
+        let mut compact_at = min_compact;
+        let range = |span: &[(u32, u32)], r: u32| {
+            let (lo, hi) = span[r as usize];
+            (lo as usize, hi as usize)
+        };
+        // The partial function of each (function, argument) pair, registered on first use
+        // (`Some(None)`: the function is constant in the argument).
+        let mut partial_funcs: Vec<Vec<Option<Option<u32>>>> = vec![Vec::new(); self.funcs.len()];
+        let mut arg_partial: Vec<Option<Option<u32>>> = Vec::new();
+        let mut union: Vec<u32> = Vec::new();
+        let mut terms: Vec<u32> = Vec::new();
+        let mut x = 0;
+        for i in 0..n {
+            let instr = self.instrs[i];
+            let extra = match instr.op {
+                Op::Rel(_) | Op::Select | Op::Call => {
+                    x += 1;
+                    self.extra[x - 1]
+                }
+                _ => 0,
+            };
+            let me = i as u32;
+            let start_of_this = ent.len() as u32;
+            let Instr { op, a, b } = instr;
+            match op {
+                Op::Const | Op::Time | Op::Rel(_) => {}
+                Op::Load(bank) => {
+                    if let Some(k) = key(Slot { bank, index: a }) {
+                        ent.push((k, ONE));
+                    }
+                }
+                Op::Unary(u) => {
+                    let (lo, hi) = range(&span, a);
+                    // The symbol-independent factor, made once for all entries.
+                    let mut factor: Option<u32> = None;
+                    for k in lo..hi {
+                        let (key, da) = ent[k];
+                        let dn = match u {
+                            Unary::Neg => Some(em.neg(da)),
+                            Unary::Exp => Some(em.scale(me, da)),
+                            Unary::Log => Some(em.divide(da, a)),
+                            Unary::Sqrt => {
+                                let f = *factor.get_or_insert_with(|| {
+                                    let two = em.constant(2.0);
+                                    em.binary(Binary::Mul, two, me)
+                                });
+                                Some(em.divide(da, f))
+                            }
+                            Unary::Sin => {
+                                let f = *factor.get_or_insert_with(|| em.unary(Unary::Cos, a));
+                                Some(em.scale(f, da))
+                            }
+                            Unary::Cos => {
+                                let f = *factor.get_or_insert_with(|| {
+                                    let s = em.unary(Unary::Sin, a);
+                                    em.unary(Unary::Neg, s)
+                                });
+                                Some(em.scale(f, da))
+                            }
+                            Unary::Tan => {
+                                let f = *factor.get_or_insert_with(|| {
+                                    let t2 = em.binary(Binary::Mul, me, me);
+                                    let one = em.constant(1.0);
+                                    em.binary(Binary::Add, one, t2)
+                                });
+                                Some(em.scale(f, da))
+                            }
+                            Unary::Atan => {
+                                let f = *factor.get_or_insert_with(|| {
+                                    let a2 = em.binary(Binary::Mul, a, a);
+                                    let one = em.constant(1.0);
+                                    em.binary(Binary::Add, one, a2)
+                                });
+                                Some(em.divide(da, f))
+                            }
+                            Unary::Tanh => {
+                                let f = *factor.get_or_insert_with(|| {
+                                    let t2 = em.binary(Binary::Mul, me, me);
+                                    let one = em.constant(1.0);
+                                    em.binary(Binary::Sub, one, t2)
+                                });
+                                Some(em.scale(f, da))
+                            }
+                            Unary::Abs => {
+                                let f = *factor.get_or_insert_with(|| em.unary(Unary::Sign, a));
+                                Some(em.scale(f, da))
+                            }
+                            Unary::Sign | Unary::Not => None,
+                        };
+                        if let Some(dn) = dn {
+                            ent.push((key, dn));
+                        }
+                    }
+                }
+                Op::Binary(bop) => {
+                    if matches!(bop, Binary::And | Binary::Or) {
+                        span.push((0, 0));
+                        continue;
+                    }
+                    let (mut ia, ea) = range(&span, a);
+                    let (mut ib, eb) = range(&span, b);
+                    let mut first: Option<u32> = None;
+                    let mut second: Option<u32> = None;
+                    while ia < ea || ib < eb {
+                        let ka = (ia < ea).then(|| ent[ia].0);
+                        let kb = (ib < eb).then(|| ent[ib].0);
+                        let k = match (ka, kb) {
+                            (Some(p), Some(q)) => p.min(q),
+                            (Some(p), None) => p,
+                            (None, Some(q)) => q,
+                            (None, None) => unreachable!(),
+                        };
+                        let da = (ka == Some(k)).then(|| {
+                            ia += 1;
+                            ent[ia - 1].1
+                        });
+                        let db = (kb == Some(k)).then(|| {
+                            ib += 1;
+                            ent[ib - 1].1
+                        });
+                        let dn = match bop {
+                            Binary::Add => em.add(da, db),
+                            Binary::Sub => em.sub(da, db),
+                            Binary::Mul => {
+                                let t1 = da.map(|v| em.scale(b, v));
+                                let t2 = db.map(|v| em.scale(a, v));
+                                em.add(t1, t2)
+                            }
+                            Binary::Div => {
+                                // (da - n * db) / b
+                                let t = db.map(|v| em.scale(me, v));
+                                em.sub(da, t).map(|num| em.divide(num, b))
+                            }
+                            Binary::Pow => {
+                                let t1 = da.map(|v| {
+                                    let f = *first.get_or_insert_with(|| {
+                                        // b * a^(b - 1)
+                                        let one = em.constant(1.0);
+                                        let bm1 = em.binary(Binary::Sub, b, one);
+                                        let p = em.binary(Binary::Pow, a, bm1);
+                                        em.binary(Binary::Mul, b, p)
+                                    });
+                                    em.scale(f, v)
+                                });
+                                let t2 = db.map(|v| {
+                                    let f = *second.get_or_insert_with(|| {
+                                        // a^b * log(a)
+                                        let l = em.unary(Unary::Log, a);
+                                        em.binary(Binary::Mul, me, l)
+                                    });
+                                    em.scale(f, v)
+                                });
+                                em.add(t1, t2)
+                            }
+                            Binary::Atan2 => {
+                                // (b * da - a * db) / (a^2 + b^2)
+                                let t1 = da.map(|v| em.scale(b, v));
+                                let t2 = db.map(|v| em.scale(a, v));
+                                em.sub(t1, t2).map(|num| {
+                                    let den = *first.get_or_insert_with(|| {
+                                        let a2 = em.binary(Binary::Mul, a, a);
+                                        let b2 = em.binary(Binary::Mul, b, b);
+                                        em.binary(Binary::Add, a2, b2)
+                                    });
+                                    em.divide(num, den)
+                                })
+                            }
+                            Binary::Min | Binary::Max => {
+                                let c = *first.get_or_insert_with(|| {
+                                    let rel = if bop == Binary::Min {
+                                        RelOp::Lt
+                                    } else {
+                                        RelOp::Gt
+                                    };
+                                    em.extra.push(u32::MAX);
+                                    em.push(Op::Rel(rel), a, b)
+                                });
+                                em.select(c, da, db)
+                            }
+                            Binary::And | Binary::Or => None,
+                        };
+                        if let Some(dn) = dn {
+                            ent.push((k, dn));
+                        }
+                    }
+                }
+                Op::Select => {
+                    let (c, ra, rb) = (a, b, extra);
+                    let (mut ia, ea) = range(&span, ra);
+                    let (mut ib, eb) = range(&span, rb);
+                    while ia < ea || ib < eb {
+                        let ka = (ia < ea).then(|| ent[ia].0);
+                        let kb = (ib < eb).then(|| ent[ib].0);
+                        let k = match (ka, kb) {
+                            (Some(p), Some(q)) => p.min(q),
+                            (Some(p), None) => p,
+                            (None, Some(q)) => q,
+                            (None, None) => unreachable!(),
+                        };
+                        let da = (ka == Some(k)).then(|| {
+                            ia += 1;
+                            ent[ia - 1].1
+                        });
+                        let db = (kb == Some(k)).then(|| {
+                            ib += 1;
+                            ent[ib - 1].1
+                        });
+                        if let Some(dn) = em.select(c, da, db) {
+                            ent.push((k, dn));
+                        }
+                    }
+                }
+                Op::Call => {
+                    let (start, len, f) = (a, b, extra);
+                    let args = start as usize..(start + len) as usize;
+                    union.clear();
+                    for &r in &self.call_args[args.clone()] {
+                        let (lo, hi) = range(&span, r);
+                        union.extend(ent[lo..hi].iter().map(|&(k, _)| k));
+                    }
+                    union.sort_unstable();
+                    union.dedup();
+                    if partial_funcs[f as usize].is_empty() {
+                        partial_funcs[f as usize] = vec![None; len as usize];
+                    }
+                    // The call of each argument's partial, made once for all keys.
+                    arg_partial.clear();
+                    arg_partial.resize(len as usize, None);
+                    for &k in &union {
+                        terms.clear();
+                        for (j, &r) in self.call_args[args.clone()].iter().enumerate() {
+                            let (lo, hi) = range(&span, r);
+                            let Ok(pos) = ent[lo..hi].binary_search_by_key(&k, |&(k, _)| k) else {
+                                continue;
+                            };
+                            let darg = ent[lo + pos].1;
+                            let pe = match arg_partial[j] {
+                                Some(pe) => pe,
+                                None => {
+                                    let pf = match partial_funcs[f as usize][j] {
+                                        Some(p) => p,
+                                        None => {
+                                            let p = self.funcs[f as usize]
+                                                .partial(j)
+                                                .map(|g| em.func_index(&g));
+                                            partial_funcs[f as usize][j] = Some(p);
+                                            p
+                                        }
+                                    };
+                                    // A function constant in the argument contributes nothing.
+                                    let pe = pf.map(|pf| em.call(pf, start, len));
+                                    arg_partial[j] = Some(pe);
+                                    pe
+                                }
+                            };
+                            if let Some(pe) = pe {
+                                terms.push(em.scale(pe, darg));
+                            }
+                        }
+                        let mut acc: Option<u32> = None;
+                        for &t in &terms {
+                            acc = em.add(acc, Some(t));
+                        }
+                        if let Some(dn) = acc {
+                            ent.push((k, dn));
+                        }
+                    }
+                }
+            }
+            let hi = u32::try_from(ent.len()).expect("fewer than 2^32 gradient entries");
+            // An empty gradient points nowhere (its offsets would dangle after a compaction).
+            if hi > start_of_this {
+                span.push((start_of_this, hi));
+                alive.push(me);
+            } else {
+                span.push((0, 0));
+            }
+            if ent.len() >= compact_at {
+                // `alive` is ascending, so is the copy: entries only move down.
+                let mut k = 0;
+                alive.retain(|&r| {
+                    let r = r as usize;
+                    let (lo, hi) = span[r];
+                    if last_use[r] <= me {
+                        span[r] = (0, 0);
+                        return false;
+                    }
+                    ent.copy_within(lo as usize..hi as usize, k);
+                    span[r] = (k as u32, (k + (hi - lo) as usize) as u32);
+                    k += (hi - lo) as usize;
+                    true
+                });
+                ent.truncate(k);
+                compact_at = (2 * k).max(min_compact);
+            }
+        }
+        // The partials of every output, in output order.
+        let mut entries = Vec::new();
+        let mut outputs = Vec::new();
+        for (row, &r) in self.outputs.iter().enumerate() {
+            let (lo, hi) = range(&span, r);
+            for &(k, v) in &ent[lo..hi] {
+                entries.push((row as u32, k));
+                let v = em.reg(v);
+                outputs.push(v);
+            }
+        }
+        drop(ent);
+        drop(span);
+        drop(last_use);
+        drop(alive);
+        let program = Program {
+            instrs: em.instrs,
+            extra: em.extra,
+            outputs,
+            call_args: em.call_args,
+            funcs: em.funcs,
+            max_args: em.max_args,
+        }
+        .without_dead_code();
+        ProgramJacobian { program, entries }
+    }
+
+    /// For each instruction, the last instruction that reads its register (`u32::MAX` for
+    /// outputs, 0 for registers nothing reads).
+    fn last_uses(&self) -> Vec<u32> {
+        let mut last = vec![0u32; self.instrs.len()];
+        let mut x = 0;
+        for (i, ins) in self.instrs.iter().enumerate() {
+            let i = i as u32;
+            let Instr { op, a, b } = *ins;
+            match op {
+                Op::Const | Op::Load(_) | Op::Time => {}
+                Op::Unary(_) => last[a as usize] = i,
+                Op::Binary(_) | Op::Rel(_) => {
+                    last[a as usize] = i;
+                    last[b as usize] = i;
+                }
+                Op::Select => {
+                    last[a as usize] = i;
+                    last[b as usize] = i;
+                    last[self.extra[x] as usize] = i;
+                }
+                Op::Call => {
+                    for &r in &self.call_args[a as usize..(a + b) as usize] {
+                        last[r as usize] = i;
+                    }
+                }
+            }
+            if matches!(op, Op::Rel(_) | Op::Select | Op::Call) {
+                x += 1;
+            }
+        }
+        for &o in &self.outputs {
+            last[o as usize] = u32::MAX;
+        }
+        last
+    }
+
+    /// The same program without the instructions no output reads (renumbered, in order).
+    ///
+    /// Instructions and their extra words are compacted in place (a kept one only moves down),
+    /// with one 32-bit word per instruction of scratch: the programs of a large model have tens
+    /// of millions of instructions.
+    pub(crate) fn without_dead_code(mut self) -> Program {
+        let n = self.instrs.len();
+        let has_extra = |op: Op| matches!(op, Op::Rel(_) | Op::Select | Op::Call);
+        // `new_of[i] != u32::MAX`: instruction `i` is live; then its new index.
+        let mut new_of = vec![u32::MAX; n];
+        for &o in &self.outputs {
+            new_of[o as usize] = 0;
+        }
+        // Backwards, with the extra words read from the end.
+        let mut x = self.extra.len();
+        for i in (0..n).rev() {
+            let Instr { op, a, b } = self.instrs[i];
+            let extra = if has_extra(op) {
+                x -= 1;
+                self.extra[x]
+            } else {
+                0
+            };
+            if new_of[i] == u32::MAX {
+                continue;
+            }
+            match op {
+                Op::Const | Op::Load(_) | Op::Time => {}
+                Op::Unary(_) => new_of[a as usize] = 0,
+                Op::Binary(_) | Op::Rel(_) => {
+                    new_of[a as usize] = 0;
+                    new_of[b as usize] = 0;
+                }
+                Op::Select => {
+                    new_of[a as usize] = 0;
+                    new_of[b as usize] = 0;
+                    new_of[extra as usize] = 0;
+                }
+                Op::Call => {
+                    for &r in &self.call_args[a as usize..(a + b) as usize] {
+                        new_of[r as usize] = 0;
+                    }
+                }
+            }
+        }
+        let (mut k, mut xk, mut x) = (0usize, 0usize, 0usize);
+        let mut call_args = Vec::new();
+        let mut max_args = 0;
+        for i in 0..n {
+            let Instr { op, a, b } = self.instrs[i];
+            let extra = if has_extra(op) {
+                x += 1;
+                self.extra[x - 1]
+            } else {
+                0
+            };
+            if new_of[i] == u32::MAX {
+                continue;
+            }
+            let r = |v: u32| new_of[v as usize];
+            let ins = match op {
+                Op::Const | Op::Load(_) | Op::Time => Instr::new(op, a, b),
+                Op::Unary(_) => Instr::new(op, r(a), 0),
+                Op::Binary(_) => Instr::new(op, r(a), r(b)),
+                Op::Rel(_) => {
+                    self.extra[xk] = extra;
+                    xk += 1;
+                    Instr::new(op, r(a), r(b))
+                }
+                Op::Select => {
+                    self.extra[xk] = r(extra);
+                    xk += 1;
+                    Instr::new(op, r(a), r(b))
+                }
+                Op::Call => {
+                    // Calls may share argument lists (the partials of a call read its
+                    // arguments), so the lists are copied, not compacted in place.
+                    let start = call_args.len() as u32;
+                    call_args.extend(
+                        self.call_args[a as usize..(a + b) as usize]
+                            .iter()
+                            .map(|&v| r(v)),
+                    );
+                    max_args = max_args.max(b as usize);
+                    self.extra[xk] = extra;
+                    xk += 1;
+                    Instr::new(op, start, b)
+                }
+            };
+            new_of[i] = k as u32;
+            self.instrs[k] = ins;
+            k += 1;
+        }
+        self.instrs.truncate(k);
+        self.instrs.shrink_to_fit();
+        self.extra.truncate(xk);
+        self.extra.shrink_to_fit();
+        self.call_args = call_args;
+        for o in &mut self.outputs {
+            *o = new_of[*o as usize];
+        }
+        // Functions stay as they are: indices in `extra` keep pointing at them.
+        self.max_args = max_args;
+        self
+    }
+
+    /// The program with outputs `order[0], order[1], ...` of this one.
+    pub fn reorder_outputs(mut self, order: &[usize]) -> Program {
+        self.outputs = order.iter().map(|&k| self.outputs[k]).collect();
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::program::{EvalContext, RelationTable};
+    use crate::{Arena, ExprId, FnExternal, SymId};
+
+    /// Expressions using every instruction kind, over symbols 0..4 (symbol 3 is a parameter the
+    /// Jacobian does not differentiate by).
+    fn model(ar: &mut Arena) -> Vec<ExprId> {
+        let x: Vec<ExprId> = (0..4).map(|k| ar.sym(SymId(k))).collect();
+        let t = ar.time();
+        let df: Arc<dyn ExternalFunction> =
+            Arc::new(FnExternal::new("g_0", 2, |a| 2.0 * a[0], vec![None, None]));
+        let f: Arc<dyn ExternalFunction> = Arc::new(FnExternal::new(
+            "f",
+            2,
+            |a| a[0] * a[0] + a[1].sin(),
+            vec![
+                Some(Arc::new(FnExternal::new(
+                    "f_0",
+                    2,
+                    |a| 2.0 * a[0],
+                    vec![None, None],
+                ))),
+                Some(Arc::new(FnExternal::new(
+                    "f_1",
+                    2,
+                    |a| a[1].cos(),
+                    vec![None, None],
+                ))),
+            ],
+        ));
+        let g: Arc<dyn ExternalFunction> = Arc::new(FnExternal::new(
+            "g",
+            2,
+            |a| 3.0 * a[0] + a[1],
+            vec![Some(df), None],
+        ));
+        let mut out = Vec::new();
+        let un = |ar: &mut Arena, op, a| ar.unary(op, a);
+        for op in [
+            Unary::Neg,
+            Unary::Exp,
+            Unary::Log,
+            Unary::Sqrt,
+            Unary::Sin,
+            Unary::Cos,
+            Unary::Tan,
+            Unary::Atan,
+            Unary::Tanh,
+            Unary::Abs,
+            Unary::Sign,
+        ] {
+            let m = ar.mul(x[0], x[1]);
+            let u = un(ar, op, m);
+            out.push(ar.add(u, x[2]));
+        }
+        for op in [
+            Binary::Add,
+            Binary::Sub,
+            Binary::Mul,
+            Binary::Div,
+            Binary::Pow,
+            Binary::Atan2,
+            Binary::Min,
+            Binary::Max,
+        ] {
+            let a = ar.add(x[0], x[3]);
+            let b = ar.mul(x[1], x[2]);
+            out.push(ar.binary(op, a, b));
+            // With a parameter or constant operand (one gradient empty).
+            let c = ar.constant(2.5);
+            out.push(ar.binary(op, a, c));
+            out.push(ar.binary(op, x[3], b));
+        }
+        let three = ar.constant(3.0);
+        out.push(ar.pow(x[0], three));
+        let two = ar.constant(2.0);
+        out.push(ar.pow(x[1], two));
+        let rel = ar.relation(RelOp::Gt, x[0], x[1], true);
+        let s = ar.unary(Unary::Sin, x[2]);
+        out.push(ar.if_then_else(rel, s, x[1]));
+        out.push(ar.if_then_else(rel, x[3], x[0]));
+        let call = ar.call(f, &[x[0], x[1]]).unwrap();
+        let tx = ar.mul(t, x[2]);
+        out.push(ar.add(call, tx));
+        let call_g = ar.call(g, &[x[1], x[2]]).unwrap();
+        out.push(ar.mul(call_g, x[0]));
+        // Shared subexpressions, cancelling and repeated partials.
+        let xx = ar.mul(x[0], x[0]);
+        out.push(ar.sub(xx, x[1]));
+        let e = ar.unary(Unary::Exp, xx);
+        out.push(ar.div(e, xx));
+        let and = ar.binary(Binary::And, rel, rel);
+        out.push(ar.add(and, x[1]));
+        out.push(x[2]);
+        out.push(x[3]);
+        out
+    }
+
+    #[test]
+    fn tape_jacobian_equals_the_symbolic_jacobian() {
+        let mut ar = Arena::new();
+        let roots = model(&mut ar);
+        let rel = RelationTable::collect(&ar, &roots);
+        let slot = |s: SymId| {
+            Some(Slot {
+                bank: 0,
+                index: s.0,
+            })
+        };
+        let prog = Program::compile(&ar, &roots, &mut { slot }, &rel).unwrap();
+        let tape = prog.jacobian(&mut |s| (s.bank == 0 && s.index < 3).then_some(s.index));
+        // Compacting the gradients after every few entries changes nothing.
+        let compacted =
+            prog.jacobian_compacting(&mut |s| (s.bank == 0 && s.index < 3).then_some(s.index), 2);
+        assert_eq!(compacted.entries, tape.entries);
+        assert_eq!(compacted.program.instrs.len(), tape.program.instrs.len());
+        for (p, q) in compacted.program.instrs.iter().zip(&tape.program.instrs) {
+            assert_eq!(format!("{p:?}"), format!("{q:?}"));
+        }
+        let sym = ar.jacobian(&roots, &mut |s| s.0 < 3).unwrap();
+        let mut want_entries = Vec::new();
+        let mut want_exprs = Vec::new();
+        for i in 0..roots.len() {
+            for &(s, d) in sym.row(i) {
+                want_entries.push((i as u32, s.0));
+                want_exprs.push(d);
+            }
+        }
+        assert_eq!(tape.entries, want_entries, "same structure");
+        let want_prog = Program::compile(&ar, &want_exprs, &mut { slot }, &rel).unwrap();
+        let mut ws = tape.program.workspace();
+        let mut ws2 = want_prog.workspace();
+        let mut got = vec![0.0; tape.entries.len()];
+        let mut want = vec![0.0; tape.entries.len()];
+        for (k, point) in [
+            [0.7, 1.3, 0.4, 2.0],
+            [1.9, 0.2, -0.8, -1.5],
+            [0.3, 0.6, 2.2, 0.9],
+        ]
+        .iter()
+        .enumerate()
+        {
+            for frozen in [None, Some(&[k % 2 == 0][..])] {
+                let banks: [&[f64]; 1] = [point];
+                let ctx = EvalContext {
+                    banks: &banks,
+                    time: 0.3,
+                    relations: frozen,
+                };
+                tape.program.eval(&mut ws, &ctx, &mut got);
+                want_prog.eval(&mut ws2, &ctx, &mut want);
+                for (j, (&g, &w)) in got.iter().zip(&want).enumerate() {
+                    let same = g.to_bits() == w.to_bits()
+                        || (g - w).abs() <= 1e-14 * w.abs().max(1.0)
+                        || (g.is_nan() && w.is_nan());
+                    assert!(same, "entry {:?}: {g} vs {w}", tape.entries[j]);
+                }
+            }
+        }
+        // Hash-consing shares a few more derivative subexpressions with the original (here:
+        // `sin`, `cos` and squares that the expressions also contain); the tape recomputes them.
+        assert!(tape.program.n_instructions() * 10 <= want_prog.n_instructions() * 12);
+    }
+
+    #[test]
+    fn dead_code_is_removed_and_outputs_reorder() {
+        let mut ar = Arena::new();
+        let x = ar.sym(SymId(0));
+        let y = ar.sym(SymId(1));
+        let s = ar.unary(Unary::Sin, x);
+        let e = ar.mul(s, y);
+        let rel = RelationTable::collect(&ar, &[e]);
+        let prog = Program::compile(
+            &ar,
+            &[e],
+            &mut |s| {
+                Some(Slot {
+                    bank: 0,
+                    index: s.0,
+                })
+            },
+            &rel,
+        )
+        .unwrap();
+        let jac = prog.jacobian(&mut |s| Some(s.index));
+        // d/dx = cos(x) * y, d/dy = sin(x): the product `e` itself is not computed.
+        assert_eq!(jac.entries, [(0, 0), (0, 1)]);
+        assert_eq!(jac.program.n_instructions(), 5);
+        let p = jac.program.reorder_outputs(&[1, 0]);
+        let mut ws = p.workspace();
+        let mut out = [0.0; 2];
+        let bank = [0.5, 3.0];
+        let banks: [&[f64]; 1] = [&bank];
+        p.eval(
+            &mut ws,
+            &EvalContext {
+                banks: &banks,
+                time: 0.0,
+                relations: None,
+            },
+            &mut out,
+        );
+        assert_eq!(out, [0.5f64.sin(), 0.5f64.cos() * 3.0]);
+    }
+}
