@@ -4,7 +4,9 @@
 //! Programs read three input banks: `y` (bank 0), `y'` (bank 1) and parameters (bank 2).
 //! The Jacobian program writes `dF/dy` entries and `dF/dy'` entries separately; the iteration
 //! matrix `dF/dy + cj dF/dy'` is assembled from them into the CSC pattern by
-//! [`CompiledModel::assemble_jacobian`], so the symbolic work is done once, at compile time.
+//! [`CompiledModel::assemble_jacobian`], so the differentiation is done once, at compile time:
+//! the Jacobian program is derived from the residual program's instructions
+//! ([`Program::jacobian`], forward mode over the tape), not from the expression DAG.
 
 use t2t_domain::EqOrigin;
 use t2t_expr::{EvalContext, ExprId, Program, RelationTable, Slot, SymId, Workspace};
