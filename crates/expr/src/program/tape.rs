@@ -158,6 +158,34 @@ impl Emitter {
     }
 }
 
+/// The next key of two sorted gradients `ent[*ia..ea]` and `ent[*ib..eb]` (not both empty), with
+/// each one's partial for it, advancing past it.
+#[inline]
+fn merge_step(
+    ent: &[(u32, u32)],
+    ia: &mut usize,
+    ea: usize,
+    ib: &mut usize,
+    eb: usize,
+) -> (u32, Option<u32>, Option<u32>) {
+    let ka = (*ia < ea).then(|| ent[*ia].0);
+    let kb = (*ib < eb).then(|| ent[*ib].0);
+    let k = match (ka, kb) {
+        (Some(p), Some(q)) => p.min(q),
+        (Some(k), None) | (None, Some(k)) => k,
+        (None, None) => unreachable!("called with both gradients exhausted"),
+    };
+    let da = (ka == Some(k)).then(|| {
+        *ia += 1;
+        ent[*ia - 1].1
+    });
+    let db = (kb == Some(k)).then(|| {
+        *ib += 1;
+        ent[*ib - 1].1
+    });
+    (k, da, db)
+}
+
 impl Program {
     /// The exact Jacobian of this program's outputs with respect to the inputs for which
     /// `key(slot)` gives a key (see the module documentation): a program computing every partial
@@ -298,22 +326,7 @@ impl Program {
                     let mut first: Option<u32> = None;
                     let mut second: Option<u32> = None;
                     while ia < ea || ib < eb {
-                        let ka = (ia < ea).then(|| ent[ia].0);
-                        let kb = (ib < eb).then(|| ent[ib].0);
-                        let k = match (ka, kb) {
-                            (Some(p), Some(q)) => p.min(q),
-                            (Some(p), None) => p,
-                            (None, Some(q)) => q,
-                            (None, None) => unreachable!(),
-                        };
-                        let da = (ka == Some(k)).then(|| {
-                            ia += 1;
-                            ent[ia - 1].1
-                        });
-                        let db = (kb == Some(k)).then(|| {
-                            ib += 1;
-                            ent[ib - 1].1
-                        });
+                        let (k, da, db) = merge_step(&ent, &mut ia, ea, &mut ib, eb);
                         let dn = match bop {
                             Binary::Add => em.add(da, db),
                             Binary::Sub => em.sub(da, db),
@@ -385,22 +398,7 @@ impl Program {
                     let (mut ia, ea) = range(&span, ra);
                     let (mut ib, eb) = range(&span, rb);
                     while ia < ea || ib < eb {
-                        let ka = (ia < ea).then(|| ent[ia].0);
-                        let kb = (ib < eb).then(|| ent[ib].0);
-                        let k = match (ka, kb) {
-                            (Some(p), Some(q)) => p.min(q),
-                            (Some(p), None) => p,
-                            (None, Some(q)) => q,
-                            (None, None) => unreachable!(),
-                        };
-                        let da = (ka == Some(k)).then(|| {
-                            ia += 1;
-                            ent[ia - 1].1
-                        });
-                        let db = (kb == Some(k)).then(|| {
-                            ib += 1;
-                            ent[ib - 1].1
-                        });
+                        let (k, da, db) = merge_step(&ent, &mut ia, ea, &mut ib, eb);
                         if let Some(dn) = em.select(c, da, db) {
                             ent.push((k, dn));
                         }
