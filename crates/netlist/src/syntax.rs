@@ -493,7 +493,71 @@ impl<'a> Lexer<'a> {
         }
     }
 
+    /// The common literal `-?D(.D)?([eE][+-]?D)?` in one pass over the bytes, with the value,
+    /// span and plainness [`Lexer::number`] gives it (it would scan the same bytes, find no `_`,
+    /// sign or radix prefix to strip and parse the same digits); `None` for anything else.
+    fn decimal(&mut self, start: usize) -> Option<(Tok<'a>, Span)> {
+        let b = self.src.as_bytes();
+        let digits = |mut i: usize| {
+            while i < b.len() && b[i].is_ascii_digit() {
+                i += 1;
+            }
+            i
+        };
+        let neg = b.get(start) == Some(&b'-');
+        let body = start + usize::from(neg);
+        let mut i = digits(body);
+        let int = i - body;
+        if int == 0 {
+            return None;
+        }
+        let mut integer = true;
+        if b.get(i) == Some(&b'.') {
+            let j = digits(i + 1);
+            if j == i + 1 {
+                return None;
+            }
+            i = j;
+            integer = false;
+        }
+        if matches!(b.get(i), Some(b'e' | b'E')) {
+            let mut j = i + 1;
+            if matches!(b.get(j), Some(b'+' | b'-')) {
+                j += 1;
+            }
+            let k = digits(j);
+            if k == j {
+                return None;
+            }
+            i = k;
+            integer = false;
+        }
+        // Where `number`'s scan would go on, the literal is something else.
+        if b.get(i)
+            .is_some_and(|&c| c.is_ascii_alphanumeric() || c == b'_' || c == b'.')
+        {
+            return None;
+        }
+        let v = self.src[body..i].parse::<f64>().ok()?;
+        if integer && int > 18 {
+            self.plain = false;
+        }
+        self.pos = i;
+        Some((
+            Tok::Num(if neg { -v } else { v }),
+            Span::new(self.file, start, i),
+        ))
+    }
+
     fn number(&mut self, start: usize) -> Result<(Tok<'a>, Span), SyntaxError> {
+        if let Some(t) = self.decimal(start) {
+            return Ok(t);
+        }
+        self.any_number(start)
+    }
+
+    /// Every number literal [`Lexer::number`] accepts, and the errors.
+    fn any_number(&mut self, start: usize) -> Result<(Tok<'a>, Span), SyntaxError> {
         let b = self.src.as_bytes();
         let mut i = start;
         if i < b.len() && (b[i] == b'-' || b[i] == b'+') {
@@ -621,6 +685,20 @@ impl<'a> Parser<'a, '_> {
 
     /// Peeks whether the token after the current one is `:` (without consuming).
     fn second_is_colon(&self) -> bool {
+        // Every struct field name asks this: look at the next byte after ASCII whitespace
+        // instead of lexing the next token. Only a comment (`/`) or a non-ASCII byte (Unicode
+        // whitespace, or an error) needs the lexer; any other ASCII byte starts the token.
+        let b = self.lex.src.as_bytes();
+        let mut i = self.lex.pos;
+        while i < b.len() && matches!(b[i], b' ' | b'\t' | b'\n' | b'\r') {
+            i += 1;
+        }
+        match b.get(i) {
+            Some(b':') => return true,
+            Some(&c) if c.is_ascii() && c != b'/' => return false,
+            None => return false,
+            _ => {}
+        }
         let mut l = Lexer {
             src: self.lex.src,
             pos: self.lex.pos,
@@ -921,6 +999,67 @@ mod tests {
             "--1",
         ] {
             assert!(!is_plain_number(not), "{not}");
+        }
+    }
+
+    #[test]
+    fn decimals_lex_as_any_number_lexes_them() {
+        let lex = |src: &str, fast: bool| {
+            let mut l = Lexer {
+                src,
+                pos: 0,
+                file: FileId(0),
+                plain: true,
+            };
+            let t = if fast {
+                l.decimal(0).ok_or(())
+            } else {
+                l.any_number(0).map_err(|_| ())
+            };
+            t.map(|(t, span)| (format!("{t:?}"), span, l.pos, l.plain))
+        };
+        let mut lits: Vec<String> = [
+            "0",
+            "-0",
+            "-1",
+            "10.5",
+            "1e5",
+            "1E-3",
+            "-0.0",
+            "2.5e+10",
+            "00012",
+            "1e400",
+            "123456789012345678",
+            "1234567890123456789",
+            "-1234567890123456789.5",
+            "0.1",
+            "2e5",
+            "1e-4",
+            "3.0e-308",
+            "4.9e-324",
+            "9007199254740993",
+            "1.7976931348623157e308",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        // Literals followed by what ends them (or by what makes them another literal).
+        for tail in [
+            "", ",", " ", ")", "}", "]", ":", "x", "_1", ".5", "e", "f64",
+        ] {
+            for l in ["7", "-7.25", "6e3", "1.5E-2"] {
+                lits.push(format!("{l}{tail}"));
+            }
+        }
+        for l in &lits {
+            let fast = lex(l, true);
+            if let Ok(t) = &fast {
+                assert_eq!(Ok(t.clone()), lex(l, false), "{l}");
+            }
+        }
+        // The common forms do take the fast path.
+        for l in ["0", "-1", "10.5", "1e5", "2.5e+10,", "-7.25)"] {
+            assert!(lex(l, true).is_ok(), "{l}");
         }
     }
 
