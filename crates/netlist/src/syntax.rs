@@ -247,6 +247,13 @@ impl<'a> Lexer<'a> {
             while self.pos < b.len() && matches!(b[self.pos], b' ' | b'\t' | b'\n' | b'\r') {
                 self.pos += 1;
             }
+            // Almost every token starts with an ASCII byte that is neither whitespace (U+000B
+            // and U+000C are whitespace too) nor the `/` of a comment: no decoding needed.
+            match b.get(self.pos) {
+                None => return Ok(()),
+                Some(&c) if c.is_ascii() && !matches!(c, b'/' | 0x0b | 0x0c) => return Ok(()),
+                _ => {}
+            }
             let rest = &self.src[self.pos..];
             if let Some(c) = rest.chars().next() {
                 if c.is_whitespace() {
@@ -676,7 +683,9 @@ impl<'a> Parser<'a, '_> {
     }
 
     fn expect(&mut self, t: Tok, expected: &str) -> Result<Span, SyntaxError> {
-        if self.tok == t {
+        // Only punctuation is expected: comparing the variants is enough (and cheaper than the
+        // derived comparison, which also looks at the payloads).
+        if std::mem::discriminant(&self.tok) == std::mem::discriminant(&t) {
             Ok(self.bump()?.1)
         } else {
             Err(self.unexpected(expected))
@@ -686,8 +695,9 @@ impl<'a> Parser<'a, '_> {
     /// Peeks whether the token after the current one is `:` (without consuming).
     fn second_is_colon(&self) -> bool {
         // Every struct field name asks this: look at the next byte after ASCII whitespace
-        // instead of lexing the next token. Only a comment (`/`) or a non-ASCII byte (Unicode
-        // whitespace, or an error) needs the lexer; any other ASCII byte starts the token.
+        // instead of lexing the next token. Only a comment (`/`), U+000B, U+000C (whitespace
+        // too) or a non-ASCII byte (Unicode whitespace, or an error) needs the lexer; any other
+        // ASCII byte starts the token.
         let b = self.lex.src.as_bytes();
         let mut i = self.lex.pos;
         while i < b.len() && matches!(b[i], b' ' | b'\t' | b'\n' | b'\r') {
@@ -695,7 +705,7 @@ impl<'a> Parser<'a, '_> {
         }
         match b.get(i) {
             Some(b':') => return true,
-            Some(&c) if c.is_ascii() && c != b'/' => return false,
+            Some(&c) if c.is_ascii() && !matches!(c, b'/' | 0x0b | 0x0c) => return false,
             None => return false,
             _ => {}
         }
@@ -727,11 +737,11 @@ impl<'a> Parser<'a, '_> {
             Tok::LBracket => {
                 self.bump()?;
                 let mut items = Vec::new();
-                while self.tok != Tok::RBracket {
+                while !matches!(self.tok, Tok::RBracket) {
                     items.push(self.value(depth + 1)?);
-                    if self.tok == Tok::Comma {
+                    if matches!(self.tok, Tok::Comma) {
                         self.bump()?;
-                    } else if self.tok != Tok::RBracket {
+                    } else if !matches!(self.tok, Tok::RBracket) {
                         return Err(self.unexpected("`,` or `]`"));
                     }
                 }
@@ -744,7 +754,7 @@ impl<'a> Parser<'a, '_> {
             Tok::LBrace => {
                 self.bump()?;
                 let mut items = Vec::new();
-                while self.tok != Tok::RBrace {
+                while !matches!(self.tok, Tok::RBrace) {
                     let k = self.value(depth + 1)?;
                     if !matches!(k.kind, SKind::Str(_)) {
                         self.lex.plain = false;
@@ -752,9 +762,9 @@ impl<'a> Parser<'a, '_> {
                     self.expect(Tok::Colon, "`:` after map key")?;
                     let v = self.value(depth + 1)?;
                     items.push((k, v));
-                    if self.tok == Tok::Comma {
+                    if matches!(self.tok, Tok::Comma) {
                         self.bump()?;
-                    } else if self.tok != Tok::RBrace {
+                    } else if !matches!(self.tok, Tok::RBrace) {
                         return Err(self.unexpected("`,` or `}`"));
                     }
                 }
@@ -783,7 +793,7 @@ impl<'a> Parser<'a, '_> {
                     }
                     _ => {}
                 }
-                if self.tok == Tok::LParen {
+                if matches!(self.tok, Tok::LParen) {
                     if self.span.start != start.end || (is_ron_keyword(id) && id != "Some") {
                         self.lex.plain = false;
                     }
@@ -817,7 +827,7 @@ impl<'a> Parser<'a, '_> {
         let start = self.span;
         self.bump()?;
         let kind = if opening == Opening::Map {
-            while self.tok != Tok::RBrace {
+            while !matches!(self.tok, Tok::RBrace) {
                 let k = self.value(depth + 1)?;
                 if !matches!(k.kind, SKind::Str(_)) {
                     self.lex.plain = false;
@@ -827,22 +837,22 @@ impl<'a> Parser<'a, '_> {
                 if let Some(sink) = self.sink.as_mut() {
                     sink.entry(k, v);
                 }
-                if self.tok == Tok::Comma {
+                if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
-                } else if self.tok != Tok::RBrace {
+                } else if !matches!(self.tok, Tok::RBrace) {
                     return Err(self.unexpected("`,` or `}`"));
                 }
             }
             SKind::Map(Vec::new())
         } else {
-            while self.tok != Tok::RBracket {
+            while !matches!(self.tok, Tok::RBracket) {
                 let item = self.value(depth + 1)?;
                 if let Some(sink) = self.sink.as_mut() {
                     sink.item(item);
                 }
-                if self.tok == Tok::Comma {
+                if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
-                } else if self.tok != Tok::RBracket {
+                } else if !matches!(self.tok, Tok::RBracket) {
                     return Err(self.unexpected("`,` or `]`"));
                 }
             }
@@ -862,15 +872,15 @@ impl<'a> Parser<'a, '_> {
         depth: usize,
     ) -> Result<SVal<'a>, SyntaxError> {
         self.expect(Tok::LParen, "`(`")?;
-        let is_struct = self.tok == Tok::RParen
+        let is_struct = matches!(self.tok, Tok::RParen)
             || (matches!(self.tok, Tok::Ident(_)) && self.second_is_colon());
         let is_some = matches!(name, Some(("Some", _)));
         if is_struct {
-            if self.tok == Tok::RParen || is_some {
+            if matches!(self.tok, Tok::RParen) || is_some {
                 self.lex.plain = false;
             }
             let mut fields = Vec::new();
-            while self.tok != Tok::RParen {
+            while !matches!(self.tok, Tok::RParen) {
                 let Tok::Ident(fname) = self.tok else {
                     return Err(self.unexpected("a field name"));
                 };
@@ -889,9 +899,9 @@ impl<'a> Parser<'a, '_> {
                     name_span,
                     value,
                 });
-                if self.tok == Tok::Comma {
+                if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
-                } else if self.tok != Tok::RParen {
+                } else if !matches!(self.tok, Tok::RParen) {
                     return Err(self.unexpected("`,` or `)`"));
                 }
             }
@@ -903,12 +913,12 @@ impl<'a> Parser<'a, '_> {
         } else {
             let mut items = Vec::new();
             let mut trailing_comma = false;
-            while self.tok != Tok::RParen {
+            while !matches!(self.tok, Tok::RParen) {
                 items.push(self.value(depth + 1)?);
-                trailing_comma = self.tok == Tok::Comma;
-                if self.tok == Tok::Comma {
+                trailing_comma = matches!(self.tok, Tok::Comma);
+                if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
-                } else if self.tok != Tok::RParen {
+                } else if !matches!(self.tok, Tok::RParen) {
                     return Err(self.unexpected("`,` or `)`"));
                 }
             }
@@ -953,7 +963,7 @@ pub(crate) fn parse_with<'a>(
         sink,
     };
     let v = p.value(0)?;
-    if p.tok != Tok::Eof {
+    if !matches!(p.tok, Tok::Eof) {
         return Err(p.unexpected("end of file"));
     }
     Ok(Parsed {
@@ -1072,6 +1082,10 @@ mod tests {
             "Model(a: 1) // c",
             "/* c */ Model(a: 1)",
             "Model(a:\u{a0}1)",
+            "Model(a:\u{b}1)",
+            "Model(a:\u{c} 1)",
+            "Model(a \u{c}: 1)",
+            "Model(a /* c */: 1)",
             "Model(a: \"\\x41\")",
             "Model(a: \"tab\there\")",
             "Model(a: r\"raw\")",
