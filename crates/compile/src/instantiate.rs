@@ -592,6 +592,9 @@ impl Ctx<'_> {
         // This file's built components by name: their first port and type, so that connection
         // ends resolve to port indices without building path strings.
         let mut built: FxHashMap<&str, (u32, Arc<dyn Component>)> = FxHashMap::default();
+        // Nearly every component builds: growing the map by doubling rehashed it ~18 times
+        // for 2e5 components, each time moving every entry (cache misses at that size).
+        built.reserve(file.components.len());
         // Components.
         let mut exposed: FxHashMap<&str, FxHashMap<String, PortRef>> = FxHashMap::default();
         for c in &file.components {
