@@ -589,15 +589,15 @@ impl Ctx<'_> {
         }
         // Component types by name, resolved once per file.
         let mut types: FxHashMap<&str, ResolvedType<'_>> = FxHashMap::default();
-        // This file's built components by name: their first port and type, so that connection
-        // ends resolve to port indices without building path strings.
-        let mut built: FxHashMap<&str, (u32, Arc<dyn Component>)> = FxHashMap::default();
-        // Nearly every component builds: growing the map by doubling rehashed it ~18 times
-        // for 2e5 components, each time moving every entry (cache misses at that size).
-        built.reserve(file.components.len());
+        // This file's built components by index in `file.components`: their first port and
+        // type, so that connection ends resolve to port indices without building path strings.
+        // The loader already found the component each connection path names
+        // (`PortPath::component`); a map by name is only made for paths without that index.
+        let mut built: Vec<Option<(u32, Arc<dyn Component>)>> = vec![None; file.components.len()];
+        let mut by_name: Option<FxHashMap<&str, u32>> = None;
         // Components.
         let mut exposed: FxHashMap<&str, FxHashMap<String, PortRef>> = FxHashMap::default();
-        for c in &file.components {
+        for (ci, c) in file.components.iter().enumerate() {
             let mut path = String::with_capacity(prefix.len() + c.name.value.len());
             path.push_str(prefix);
             path.push_str(&c.name.value);
@@ -699,7 +699,7 @@ impl Ctx<'_> {
                     self.index
                         .add_component(path, c.name.span, first_param, equations);
                     if ok {
-                        built.insert(c.name.value.as_str(), (first_port, comp));
+                        built[ci] = Some((first_port, comp));
                     }
                 }
             }
@@ -708,7 +708,14 @@ impl Ctx<'_> {
         for conn in &file.connections {
             let mut ports = Vec::with_capacity(conn.paths.len());
             for p in &conn.paths {
-                ports.push(Self::resolve_port(&p.text, prefix, &exposed, &built));
+                ports.push(Self::resolve_port(
+                    p,
+                    prefix,
+                    &exposed,
+                    &built,
+                    &mut by_name,
+                    file,
+                ));
                 self.conn_spans.push(p.span);
             }
             self.flat.connect_refs(ports);
@@ -719,7 +726,7 @@ impl Ctx<'_> {
         // Ports this file exposes.
         let mut out = FxHashMap::default();
         for pa in &file.ports {
-            let end = Self::resolve_port(&pa.target.text, prefix, &exposed, &built);
+            let end = Self::resolve_port(&pa.target, prefix, &exposed, &built, &mut by_name, file);
             out.insert(pa.name.value.clone(), end);
         }
         out
@@ -728,21 +735,46 @@ impl Ctx<'_> {
     /// A connection end `text` of the file instantiated under `prefix`: a port exposed by a
     /// subsystem, a port of a component of this file by index, or else the full path, looked up
     /// (and reported if unknown) when connecting.
-    fn resolve_port(
-        text: &str,
+    ///
+    /// `built` holds the built components by index in `file.components`; `by_name` is the
+    /// index of the built components by name, made on the first path that needs it (one the
+    /// loader did not resolve, see [`nl::PortPath::component`]).
+    fn resolve_port<'f>(
+        pp: &nl::PortPath,
         prefix: &str,
         exposed: &FxHashMap<&str, FxHashMap<String, PortRef>>,
-        built: &FxHashMap<&str, (u32, Arc<dyn Component>)>,
+        built: &[Option<(u32, Arc<dyn Component>)>],
+        by_name: &mut Option<FxHashMap<&'f str, u32>>,
+        file: &'f nl::ModelFile,
     ) -> PortRef {
+        let text = pp.text.as_str();
         if let Some((head, rest)) = text.split_once('.') {
             if let Some(ports) = exposed.get(head) {
                 if let Some(end) = ports.get(rest) {
                     return end.clone();
                 }
             }
+            // The loader's index names the component called `head` (it is only set when the
+            // path's first segment has no indices, i.e. is all of `head`).
+            let ci = match pp.component {
+                Some(ci) => Some(ci as usize),
+                None => by_name
+                    .get_or_insert_with(|| {
+                        // As a map filled in component order: the last of equal names wins.
+                        let mut m = FxHashMap::default();
+                        for (i, b) in built.iter().enumerate() {
+                            if b.is_some() {
+                                m.insert(file.components[i].name.value.as_str(), i as u32);
+                            }
+                        }
+                        m
+                    })
+                    .get(head)
+                    .map(|&i| i as usize),
+            };
             // `prefix + head + "." + rest` is this port's path, so the port found here is the one
             // the full path names.
-            if let Some((first, comp)) = built.get(head) {
+            if let Some((first, comp)) = ci.and_then(|ci| built.get(ci)?.as_ref()) {
                 if let Some(j) = comp.decl().ports.iter().position(|p| p.name == rest) {
                     return PortRef::Port(first + j as u32);
                 }

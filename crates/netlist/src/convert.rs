@@ -493,6 +493,7 @@ impl<'a> Ctx<'a> {
             text: s.value,
             span: s.span,
             segments,
+            component: None,
         }
     }
 
@@ -643,7 +644,7 @@ impl<'a> Ctx<'a> {
             let target = self.port_path(target, name.value.as_str());
             m.ports.push(PortAlias { name, target });
         }
-        self.check_model(&m);
+        self.check_model(&mut m);
         m
     }
 
@@ -1231,45 +1232,62 @@ impl<'a> Ctx<'a> {
     }
 
     /// Checks within one file: connection paths, exposed ports, steady_state targets.
-    fn check_model(&mut self, m: &ModelFile) {
+    /// Reports unknown components and malformed connection sets, and records in each
+    /// connection path which component it names ([`PortPath::component`]).
+    fn check_model(&mut self, m: &mut ModelFile) {
         let comp_names: Vec<&str> = m.components.iter().map(|c| c.name.value.as_str()).collect();
         let port_names: Vec<&str> = m.ports.iter().map(|p| p.name.value.as_str()).collect();
-        // Set views for the membership tests (one per connection path; `Vec::contains` made
-        // this check quadratic), the vectors keep declaration order for hints.
-        let comp_set: FxHashSet<&str> = comp_names.iter().copied().collect();
+        // Map views for the membership tests (one per connection path; `Vec::contains` made
+        // this check quadratic), the vectors keep declaration order for hints. The components'
+        // map gives their index: with 2e5 components its probes miss the cache, and the
+        // compiler would otherwise probe a map of the same names again for every path.
+        let mut comp_index: FxHashMap<&str, u32> = FxHashMap::default();
+        comp_index.reserve(comp_names.len());
+        for (i, n) in comp_names.iter().enumerate() {
+            // The first of equal names, as a set would keep it (names are unique unless
+            // reported as duplicates, which are not converted).
+            comp_index.entry(n).or_insert(i as u32);
+        }
         let port_set: FxHashSet<&str> = port_names.iter().copied().collect();
-        let unknown_head = |ctx: &mut Self, pp: &PortPath, path: &dyn fmt::Display, allow_ports| {
-            let Some(head) = pp.head() else { return };
-            let known = comp_set.contains(head) || (allow_ports && port_set.contains(head));
-            if known {
-                return;
-            }
-            let mut cands: Vec<&str> = comp_names.clone();
-            if allow_ports {
-                cands.extend(port_names.iter().copied());
-            }
-            let seg = &pp.segments[0];
-            let span = pp
-                .span
-                .range_within_string_text(ctx.src, seg.range.start, seg.range.end);
-            let hint = match did_you_mean(head, &cands) {
-                Some(c) => format!("did you mean `{c}`?"),
-                None if cands.is_empty() => "no components are declared in this file".to_string(),
-                None => format!("declared components: {}", comp_names.join(", ")),
+        // The component a path names (`None` if unknown, reported here), and whether it is one.
+        let unknown_head =
+            |ctx: &mut Self, pp: &PortPath, path: &dyn fmt::Display, allow_ports| -> Option<u32> {
+                let head = pp.head()?;
+                let comp = comp_index.get(head).copied();
+                let known = comp.is_some() || (allow_ports && port_set.contains(head));
+                if known {
+                    return comp;
+                }
+                let mut cands: Vec<&str> = comp_names.clone();
+                if allow_ports {
+                    cands.extend(port_names.iter().copied());
+                }
+                let seg = &pp.segments[0];
+                let span =
+                    pp.span
+                        .range_within_string_text(ctx.src, seg.range.start, seg.range.end);
+                let hint = match did_you_mean(head, &cands) {
+                    Some(c) => format!("did you mean `{c}`?"),
+                    None if cands.is_empty() => {
+                        "no components are declared in this file".to_string()
+                    }
+                    None => format!("declared components: {}", comp_names.join(", ")),
+                };
+                ctx.emit(
+                    codes::UNKNOWN_COMPONENT,
+                    format!("unknown component `{head}` in path `{}`", pp.text),
+                    span,
+                    "not declared in this file",
+                    path,
+                )
+                .hint = Some(hint);
+                None
             };
-            ctx.emit(
-                codes::UNKNOWN_COMPONENT,
-                format!("unknown component `{head}` in path `{}`", pp.text),
-                span,
-                "not declared in this file",
-                path,
-            )
-            .hint = Some(hint);
-        };
-        for (i, c) in m.connections.iter().enumerate() {
+        for (i, c) in m.connections.iter_mut().enumerate() {
             let p = Indexed("connections", i);
             let mut distinct = 0usize;
-            for (j, pp) in c.paths.iter().enumerate() {
+            for j in 0..c.paths.len() {
+                let pp = &c.paths[j];
                 // The first earlier path of the same text is the one kept as distinct.
                 if let Some(prev) = c.paths[..j].iter().find(|d| d.text == pp.text) {
                     let ps = prev.span;
@@ -1285,8 +1303,8 @@ impl<'a> Ctx<'a> {
                     continue;
                 }
                 distinct += 1;
-                unknown_head(self, pp, &p, true);
-                if pp.segments.len() == 1 && pp.head().is_some_and(|h| comp_set.contains(h)) {
+                let comp = unknown_head(self, pp, &p, true);
+                if pp.segments.len() == 1 && comp.is_some() {
                     self.emit(
                         codes::BAD_PATH,
                         format!("path `{}` names a component, not a port", pp.text),
@@ -1295,6 +1313,9 @@ impl<'a> Ctx<'a> {
                         p,
                     )
                     .hint = Some(format!("write `{}.<port>`", pp.text));
+                }
+                if pp.segments.first().is_some_and(|s| s.indices.is_empty()) {
+                    c.paths[j].component = comp;
                 }
             }
             // `bad_conns` is filled in connection order, hence sorted.

@@ -704,4 +704,39 @@ mod tests {
             assert_eq!(convert(text, false), convert(text, true), "{text}");
         }
     }
+
+    #[test]
+    fn connection_paths_know_their_component() {
+        let text = r#"Model(
+            components: { "A": (type: "T"), "B": (type: "T"), "A": (type: "U") },
+            connections: [["B.p", "A.q", "A[2].q", "Z.p", "A", "B.x[1].y"]],
+        )"#;
+        for stream in [false, true] {
+            let id = FileId(0);
+            let mut ctx = Ctx {
+                src: text,
+                file: id,
+                prefix: String::new(),
+                diags: Vec::new(),
+                bad_conns: Vec::new(),
+            };
+            let (tree, partial) = if stream {
+                let mut sink = ModelSink::new(&mut ctx);
+                let p = syntax::parse_with(text, id, Some(&mut sink)).expect("parses");
+                (p.value, sink.into_model())
+            } else {
+                let p = syntax::parse(text, id).expect("parses");
+                (p.value, ModelFile::empty(id, Span::default()))
+            };
+            let m = ctx.model(&tree, partial);
+            let found: Vec<Option<u32>> =
+                m.connections[0].paths.iter().map(|p| p.component).collect();
+            // The duplicate `A` is not converted; an indexed head is left to the compiler.
+            assert_eq!(
+                found,
+                [Some(1), Some(0), None, None, Some(0), Some(1)],
+                "stream: {stream}"
+            );
+        }
+    }
 }

@@ -97,6 +97,11 @@ pub struct PortPath {
     pub span: Span,
     /// Parsed segments (empty if the path was malformed, which is also reported).
     pub segments: Vec<PathSegment>,
+    /// Index in the file's [`ModelFile::components`] of the component the first segment names,
+    /// when that segment has no indices (so the text up to the first `.` is the component's
+    /// name), as found by the loader's check of connection paths; `None` otherwise or when not
+    /// looked up. The compiler then finds the component without looking its name up again.
+    pub component: Option<u32>,
 }
 
 impl PortPath {
