@@ -706,21 +706,29 @@ impl<'a> Ctx<'a> {
                 return None;
             }
         };
-        if let Some(&ps) = first.get(&*key) {
-            self.emit(
-                codes::DUPLICATE_KEY,
-                format!("duplicate key `{key}` in {what}"),
-                span,
-                "duplicate key",
-                join(&path.to_string(), &key),
-            )
-            .labels
-            .push((ps, "first defined here".into()));
-            return None;
+        // One probe per key (a lookup and then an insert probed the map twice; with 2e5
+        // components each probe misses the cache).
+        match first.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => {
+                let ps = *e.get();
+                let key = e.key();
+                self.emit(
+                    codes::DUPLICATE_KEY,
+                    format!("duplicate key `{key}` in {what}"),
+                    span,
+                    "duplicate key",
+                    join(&path.to_string(), key),
+                )
+                .labels
+                .push((ps, "first defined here".into()));
+                None
+            }
+            std::collections::hash_map::Entry::Vacant(e) => {
+                let name = Spanned::new(e.key().to_string(), span);
+                e.insert(span);
+                Some(name)
+            }
         }
-        let name = Spanned::new(key.to_string(), span);
-        first.insert(key, span);
-        Some(name)
     }
 
     fn component(&mut self, name: Name, v: &SVal) -> Option<Component> {
