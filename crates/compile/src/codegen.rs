@@ -120,6 +120,40 @@ pub struct CompiledModel {
     pub stats: CompileStats,
 }
 
+/// Per-column and per-row data of a compiled model that come straight from the flat model.
+struct Columns {
+    names: Vec<String>,
+    y0: Vec<f64>,
+    fixed: Vec<bool>,
+    nominal: Vec<f64>,
+    row_origin: Vec<EqOrigin>,
+}
+
+impl Columns {
+    fn of(flat: &FlatModel, dae: &Dae) -> Self {
+        let attrs = |s: &SymId| &flat.sym(*s).attrs;
+        Columns {
+            names: dae.columns.iter().map(|&s| flat.name_of(s)).collect(),
+            y0: dae
+                .columns
+                .iter()
+                .map(|s| attrs(s).start.unwrap_or(0.0))
+                .collect(),
+            fixed: dae.columns.iter().map(|s| attrs(s).fixed).collect(),
+            nominal: dae
+                .columns
+                .iter()
+                .map(|s| {
+                    let a = attrs(s);
+                    a.nominal
+                        .unwrap_or_else(|| a.start.map_or(1.0, |v| v.abs().max(1.0)))
+                })
+                .collect(),
+            row_origin: dae.equations.iter().map(|e| e.origin.clone()).collect(),
+        }
+    }
+}
+
 /// Generates the programs for `dae`. `replacement` gives, by symbol, the expression of every
 /// eliminated variable (for the outputs and initial equations); it is dropped as soon as those
 /// are built, before the programs compile.
@@ -259,7 +293,7 @@ pub fn generate(
     let bound = |p: Result<Program, t2t_expr::ProgramError>| {
         p.map_err(|t2t_expr::ProgramError::UnboundSymbol(s)| unbound(s, &flat))
     };
-    let (residual, tape, [indicators, outputs, init_residual, init_jacobian]) = {
+    let (residual, tape, [indicators, outputs, init_residual, init_jacobian], columns) = {
         let arena = &flat.arena;
         let relations = &relations;
         let slot_of = &slot_of;
@@ -272,7 +306,7 @@ pub fn generate(
             BANK_YP => Some(n as u32 + sl.index),
             _ => None,
         };
-        let (tape, rest) = std::thread::scope(|scope| {
+        let (tape, rest, columns) = std::thread::scope(|scope| {
             let jac = scope.spawn(|| residual.jacobian(&mut key));
             let rest = [
                 compile(&indicator_exprs),
@@ -280,7 +314,9 @@ pub fn generate(
                 compile(&init_res),
                 compile(&init_jac_exprs),
             ];
-            (jac.join(), rest)
+            // What does not need the Jacobian, while it is still being derived.
+            let columns = Columns::of(&flat, &dae);
+            (jac.join(), rest, columns)
         });
         let tape = tape
             .map_err(|_| CompileError::Internal("deriving the Jacobian program panicked".into()))?;
@@ -294,6 +330,7 @@ pub fn generate(
                 bound(init_residual)?,
                 bound(init_jacobian)?,
             ],
+            columns,
         )
     };
     // The entries as `(row, column)` pairs in output order: the `dF/dy` entries, then the
@@ -359,26 +396,6 @@ pub fn generate(
     let jac_yp_pos: Vec<u32> = yp_entries.iter().map(|&(i, c)| pos(i, c)).collect();
     drop(yp_entries);
 
-    let names: Vec<String> = dae.columns.iter().map(|&s| flat.name_of(s)).collect();
-    let y0: Vec<f64> = dae
-        .columns
-        .iter()
-        .map(|&s| flat.sym(s).attrs.start.unwrap_or(0.0))
-        .collect();
-    let fixed: Vec<bool> = dae
-        .columns
-        .iter()
-        .map(|&s| flat.sym(s).attrs.fixed)
-        .collect();
-    let nominal: Vec<f64> = dae
-        .columns
-        .iter()
-        .map(|&s| {
-            let a = &flat.sym(s).attrs;
-            a.nominal
-                .unwrap_or_else(|| a.start.map_or(1.0, |v| v.abs().max(1.0)))
-        })
-        .collect();
     stats.equations = structure.equations.len();
     stats.unknowns = structure.columns.len();
     stats.states = dae.differential.iter().filter(|&&d| d).count();
@@ -387,7 +404,13 @@ pub fn generate(
     stats.events = relations.len();
     stats.blocks = structure.block_sizes.len();
     stats.largest_block = structure.block_sizes.iter().copied().max().unwrap_or(0);
-    let row_origin = dae.equations.iter().map(|e| e.origin.clone()).collect();
+    let Columns {
+        names,
+        y0,
+        fixed,
+        nominal,
+        row_origin,
+    } = columns;
     Ok(CompiledModel {
         differential: dae.differential.clone(),
         flat,
