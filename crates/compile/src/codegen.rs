@@ -9,7 +9,9 @@
 //! ([`Program::jacobian`], forward mode over the tape), not from the expression DAG.
 
 use t2t_domain::EqOrigin;
-use t2t_expr::{EvalContext, ExprId, Program, RelationTable, Slot, SymId, Workspace};
+use t2t_expr::{
+    EvalContext, ExprId, Program, ProgramJacobian, RelationTable, Slot, SymId, Workspace,
+};
 
 use crate::analyze::{Access, Dae};
 use crate::error::CompileError;
@@ -85,8 +87,9 @@ pub struct CompiledModel {
     pub params: Vec<f64>,
     /// Residual program: one output per row.
     pub residual: Program,
-    /// Jacobian program: the `dF/dy` entries then the `dF/dy'` entries.
-    pub jacobian: Program,
+    /// Jacobian programs (one, or two halves of the rows for a large model): together the
+    /// `dF/dy` entries then the `dF/dy'` entries.
+    pub jacobian: Vec<JacobianPart>,
     /// CSC column pointers of the iteration matrix.
     pub col_ptr: Vec<usize>,
     /// CSC row indices.
@@ -118,6 +121,20 @@ pub struct CompiledModel {
     pub init_origin: Vec<EqOrigin>,
     /// Statistics.
     pub stats: CompileStats,
+}
+
+/// Residual programs of at least this many instructions get their Jacobian derived in two
+/// halves on two threads (below it, one thread is faster than splitting).
+const SPLIT_JACOBIAN_AT: usize = 200_000;
+
+/// One program of a model's Jacobian and where its outputs go.
+#[derive(Debug, Clone)]
+pub struct JacobianPart {
+    /// Computes some of the Jacobian's entries.
+    pub program: Program,
+    /// For each output of `program`, its index in the order of
+    /// [`CompiledModel::eval_jacobian_parts`].
+    pub dest: Vec<u32>,
 }
 
 /// Per-column and per-row data of a compiled model that come straight from the flat model.
@@ -301,13 +318,27 @@ pub fn generate(
             move |roots: &[ExprId]| Program::compile(arena, roots, &mut |s| slot_of(s), relations);
         let residual = bound(compile(&residuals))?;
         // Partials by `dF/dy` column `c` (key `c`) and `dF/dy'` column `c` (key `n + c`).
-        let mut key = |sl: Slot| match sl.bank {
+        let key = move |sl: Slot| match sl.bank {
             BANK_Y => Some(sl.index),
             BANK_YP => Some(n as u32 + sl.index),
             _ => None,
         };
-        let (tape, rest, columns) = std::thread::scope(|scope| {
-            let jac = scope.spawn(|| residual.jacobian(&mut key));
+        // A large residual program is differentiated in two halves of its rows, one per
+        // thread, each with just the instructions its rows read (the few both read are then
+        // evaluated twice); a small one on the second thread alone.
+        let rows = residual.n_outputs();
+        let split = residual.n_instructions() >= SPLIT_JACOBIAN_AT && rows >= 2;
+        let (second, first, rest, columns) = std::thread::scope(|scope| {
+            let residual = &residual;
+            let second = scope.spawn(move || {
+                if split {
+                    residual
+                        .restricted(rows / 2..rows)
+                        .into_jacobian(&mut |sl| key(sl))
+                } else {
+                    residual.jacobian(&mut |sl| key(sl))
+                }
+            });
             let rest = [
                 compile(&indicator_exprs),
                 compile(&output_exprs),
@@ -316,10 +347,25 @@ pub fn generate(
             ];
             // What does not need the Jacobian, while it is still being derived.
             let columns = Columns::of(&flat, &dae);
-            (jac.join(), rest, columns)
+            let first = split.then(|| {
+                residual
+                    .restricted(0..rows / 2)
+                    .into_jacobian(&mut |sl| key(sl))
+            });
+            (second.join(), first, rest, columns)
         });
-        let tape = tape
+        let mut second = second
             .map_err(|_| CompileError::Internal("deriving the Jacobian program panicked".into()))?;
+        let tape: Vec<ProgramJacobian> = match first {
+            Some(first) => {
+                let offset = (rows / 2) as u32;
+                for e in &mut second.entries {
+                    e.0 += offset;
+                }
+                vec![first, second]
+            }
+            None => vec![second],
+        };
         let [indicators, outputs, init_residual, init_jacobian] = rest;
         (
             residual,
@@ -334,26 +380,38 @@ pub fn generate(
         )
     };
     // The entries as `(row, column)` pairs in output order: the `dF/dy` entries, then the
-    // `dF/dy'` ones (in 32 bits: millions of entries for a large model).
+    // `dF/dy'` ones (in 32 bits: millions of entries for a large model); each part's outputs
+    // are scattered to their places in that order.
     let mut y_entries: Vec<(u32, u32)> = Vec::new();
     let mut yp_entries: Vec<(u32, u32)> = Vec::new();
-    let mut order: Vec<usize> = Vec::with_capacity(tape.entries.len());
+    let total: usize = tape.iter().map(|p| p.entries.len()).sum();
+    let mut dest = vec![0u32; total];
     for want_y in [true, false] {
-        for (k, &(row, key)) in tape.entries.iter().enumerate() {
+        let all = tape.iter().flat_map(|p| p.entries.iter());
+        for (k, &(row, key)) in all.enumerate() {
             let is_y = (key as usize) < n;
             if is_y != want_y {
                 continue;
             }
+            dest[k] = (y_entries.len() + yp_entries.len()) as u32;
             if is_y {
                 y_entries.push((row, key));
             } else {
                 yp_entries.push((row, key - n as u32));
             }
-            order.push(k);
         }
     }
-    let jacobian = tape.program.reorder_outputs(&order);
-    drop(order);
+    let mut jacobian = Vec::with_capacity(tape.len());
+    let mut at = 0;
+    for part in tape {
+        let len = part.entries.len();
+        jacobian.push(JacobianPart {
+            program: part.program,
+            dest: dest[at..at + len].to_vec(),
+        });
+        at += len;
+    }
+    drop(dest);
     // The CSC pattern: the rows of each column by a counting sort into one array (instead of a
     // vector per column), then sorted and deduplicated per column (a `dF/dy` and a `dF/dy'` entry
     // of the same row and column share a position).
@@ -471,7 +529,8 @@ pub struct Workspaces {
     init_residual: Workspace,
     init_jacobian: Workspace,
     residual: Workspace,
-    jacobian: Workspace,
+    /// Per Jacobian part: its workspace and its outputs.
+    jacobian: Vec<(Workspace, Vec<f64>)>,
     indicators: Workspace,
     outputs: Workspace,
     jac_out: Vec<f64>,
@@ -504,10 +563,14 @@ impl CompiledModel {
             init_residual: self.init_residual.workspace(),
             init_jacobian: self.init_jacobian.workspace(),
             residual: self.residual.workspace(),
-            jacobian: self.jacobian.workspace(),
+            jacobian: self
+                .jacobian
+                .iter()
+                .map(|p| (p.program.workspace(), vec![0.0; p.program.n_outputs()]))
+                .collect(),
             indicators: self.indicators.workspace(),
             outputs: self.outputs.workspace(),
-            jac_out: vec![0.0; self.jacobian.n_outputs()],
+            jac_out: vec![0.0; self.jacobian.iter().map(|p| p.dest.len()).sum()],
         }
     }
 
@@ -545,16 +608,9 @@ impl CompiledModel {
         cj: f64,
         values: &mut [f64],
     ) {
-        run(
-            &self.jacobian,
-            &mut ws.jacobian,
-            &self.params,
-            t,
-            y,
-            yp,
-            rel,
-            &mut ws.jac_out,
-        );
+        let mut out = std::mem::take(&mut ws.jac_out);
+        self.eval_jacobian_parts(ws, t, y, yp, rel, &mut out);
+        ws.jac_out = out;
         values.fill(0.0);
         let ny = self.jac_y_pos.len();
         for (k, &p) in self.jac_y_pos.iter().enumerate() {
@@ -576,16 +632,12 @@ impl CompiledModel {
         rel: Option<&[bool]>,
         out: &mut [f64],
     ) {
-        run(
-            &self.jacobian,
-            &mut ws.jacobian,
-            &self.params,
-            t,
-            y,
-            yp,
-            rel,
-            out,
-        );
+        for (part, (pws, pout)) in self.jacobian.iter().zip(&mut ws.jacobian) {
+            run(&part.program, pws, &self.params, t, y, yp, rel, pout);
+            for (&d, &v) in part.dest.iter().zip(pout.iter()) {
+                out[d as usize] = v;
+            }
+        }
     }
 
     /// `(row, column)` of a position in the CSC value array.

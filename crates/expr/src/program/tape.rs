@@ -195,30 +195,45 @@ impl Program {
     /// their frozen values (a derivative is taken between events), and `min`/`max` select the
     /// branch by a live comparison, as the symbolic derivative does.
     pub fn jacobian(&self, key: &mut dyn FnMut(Slot) -> Option<u32>) -> ProgramJacobian {
-        self.jacobian_compacting(key, 1 << 16)
+        self.clone().into_jacobian(key)
     }
 
-    /// [`Program::jacobian`], compacting the gradients whenever they reach `min_compact` entries
-    /// or twice what the last compaction kept.
-    fn jacobian_compacting(
-        &self,
+    /// [`Program::jacobian`] of a program that is not needed afterwards (its instructions become
+    /// the new program's first ones instead of being copied).
+    pub fn into_jacobian(self, key: &mut dyn FnMut(Slot) -> Option<u32>) -> ProgramJacobian {
+        self.into_jacobian_compacting(key, 1 << 16)
+    }
+
+    /// [`Program::into_jacobian`], compacting the gradients whenever they reach `min_compact`
+    /// entries or twice what the last compaction kept.
+    fn into_jacobian_compacting(
+        self,
         key: &mut dyn FnMut(Slot) -> Option<u32>,
         min_compact: usize,
     ) -> ProgramJacobian {
         let n = self.instrs.len();
+        let last_use = self.last_uses();
+        let Program {
+            instrs,
+            extra,
+            outputs: rows,
+            call_args,
+            funcs,
+            max_args,
+        } = self;
+        let n_funcs = funcs.len();
         let mut em = Emitter {
-            instrs: self.instrs.clone(),
-            extra: self.extra.clone(),
-            call_args: self.call_args.clone(),
-            funcs: self.funcs.clone(),
-            max_args: self.max_args,
+            instrs,
+            extra,
+            call_args,
+            funcs,
+            max_args,
             consts: Vec::new(),
         };
         // Gradients in one list: register `r`'s entries are `ent[span[r].0..span[r].1]`. A
         // gradient is dead after the last instruction reading its register (outputs' live to the
         // end); when the list has doubled since the last compaction, the live ones move to its
         // front, so it holds about the live gradients instead of all of them.
-        let last_use = self.last_uses();
         let mut ent: Vec<(u32, u32)> = Vec::new();
         let mut span: Vec<(u32, u32)> = Vec::with_capacity(n);
         let mut alive: Vec<u32> = Vec::new();
@@ -229,17 +244,18 @@ impl Program {
         };
         // The partial function of each (function, argument) pair, registered on first use
         // (`Some(None)`: the function is constant in the argument).
-        let mut partial_funcs: Vec<Vec<Option<Option<u32>>>> = vec![Vec::new(); self.funcs.len()];
+        let mut partial_funcs: Vec<Vec<Option<Option<u32>>>> = vec![Vec::new(); n_funcs];
+        let mut argv: Vec<u32> = Vec::new();
         let mut arg_partial: Vec<Option<Option<u32>>> = Vec::new();
         let mut union: Vec<u32> = Vec::new();
         let mut terms: Vec<u32> = Vec::new();
         let mut x = 0;
         for i in 0..n {
-            let instr = self.instrs[i];
+            let instr = em.instrs[i];
             let extra = match instr.op {
                 Op::Rel(_) | Op::Select | Op::Call => {
                     x += 1;
-                    self.extra[x - 1]
+                    em.extra[x - 1]
                 }
                 _ => 0,
             };
@@ -406,9 +422,10 @@ impl Program {
                 }
                 Op::Call => {
                     let (start, len, f) = (a, b, extra);
-                    let args = start as usize..(start + len) as usize;
+                    argv.clear();
+                    argv.extend_from_slice(&em.call_args[start as usize..(start + len) as usize]);
                     union.clear();
-                    for &r in &self.call_args[args.clone()] {
+                    for &r in &argv {
                         let (lo, hi) = range(&span, r);
                         union.extend(ent[lo..hi].iter().map(|&(k, _)| k));
                     }
@@ -422,7 +439,7 @@ impl Program {
                     arg_partial.resize(len as usize, None);
                     for &k in &union {
                         terms.clear();
-                        for (j, &r) in self.call_args[args.clone()].iter().enumerate() {
+                        for (j, &r) in argv.iter().enumerate() {
                             let (lo, hi) = range(&span, r);
                             let Ok(pos) = ent[lo..hi].binary_search_by_key(&k, |&(k, _)| k) else {
                                 continue;
@@ -434,9 +451,8 @@ impl Program {
                                     let pf = match partial_funcs[f as usize][j] {
                                         Some(p) => p,
                                         None => {
-                                            let p = self.funcs[f as usize]
-                                                .partial(j)
-                                                .map(|g| em.func_index(&g));
+                                            let g = em.funcs[f as usize].partial(j);
+                                            let p = g.map(|g| em.func_index(&g));
                                             partial_funcs[f as usize][j] = Some(p);
                                             p
                                         }
@@ -491,7 +507,7 @@ impl Program {
         // The partials of every output, in output order.
         let mut entries = Vec::new();
         let mut outputs = Vec::new();
-        for (row, &r) in self.outputs.iter().enumerate() {
+        for (row, &r) in rows.iter().enumerate() {
             let (lo, hi) = range(&span, r);
             for &(k, v) in &ent[lo..hi] {
                 entries.push((row as u32, k));
@@ -560,42 +576,7 @@ impl Program {
         let n = self.instrs.len();
         let has_extra = |op: Op| matches!(op, Op::Rel(_) | Op::Select | Op::Call);
         // `new_of[i] != u32::MAX`: instruction `i` is live; then its new index.
-        let mut new_of = vec![u32::MAX; n];
-        for &o in &self.outputs {
-            new_of[o as usize] = 0;
-        }
-        // Backwards, with the extra words read from the end.
-        let mut x = self.extra.len();
-        for i in (0..n).rev() {
-            let Instr { op, a, b } = self.instrs[i];
-            let extra = if has_extra(op) {
-                x -= 1;
-                self.extra[x]
-            } else {
-                0
-            };
-            if new_of[i] == u32::MAX {
-                continue;
-            }
-            match op {
-                Op::Const | Op::Load(_) | Op::Time => {}
-                Op::Unary(_) => new_of[a as usize] = 0,
-                Op::Binary(_) | Op::Rel(_) => {
-                    new_of[a as usize] = 0;
-                    new_of[b as usize] = 0;
-                }
-                Op::Select => {
-                    new_of[a as usize] = 0;
-                    new_of[b as usize] = 0;
-                    new_of[extra as usize] = 0;
-                }
-                Op::Call => {
-                    for &r in &self.call_args[a as usize..(a + b) as usize] {
-                        new_of[r as usize] = 0;
-                    }
-                }
-            }
-        }
+        let mut new_of = self.live_marks(&self.outputs);
         let (mut k, mut xk, mut x) = (0usize, 0usize, 0usize);
         let mut call_args = Vec::new();
         let mut max_args = 0;
@@ -655,6 +636,64 @@ impl Program {
         // Functions stay as they are: indices in `extra` keep pointing at them.
         self.max_args = max_args;
         self
+    }
+
+    /// `u32::MAX` for each instruction that none of `outputs` reads (directly or through
+    /// others), 0 for the others.
+    fn live_marks(&self, outputs: &[u32]) -> Vec<u32> {
+        let mut live = vec![u32::MAX; self.instrs.len()];
+        for &o in outputs {
+            live[o as usize] = 0;
+        }
+        // Backwards, with the extra words read from the end.
+        let mut x = self.extra.len();
+        for i in (0..self.instrs.len()).rev() {
+            let Instr { op, a, b } = self.instrs[i];
+            let extra = if matches!(op, Op::Rel(_) | Op::Select | Op::Call) {
+                x -= 1;
+                self.extra[x]
+            } else {
+                0
+            };
+            if live[i] == u32::MAX {
+                continue;
+            }
+            match op {
+                Op::Const | Op::Load(_) | Op::Time => {}
+                Op::Unary(_) => live[a as usize] = 0,
+                Op::Binary(_) | Op::Rel(_) => {
+                    live[a as usize] = 0;
+                    live[b as usize] = 0;
+                }
+                Op::Select => {
+                    live[a as usize] = 0;
+                    live[b as usize] = 0;
+                    live[extra as usize] = 0;
+                }
+                Op::Call => {
+                    for &r in &self.call_args[a as usize..(a + b) as usize] {
+                        live[r as usize] = 0;
+                    }
+                }
+            }
+        }
+        live
+    }
+
+    /// A program computing only the outputs `range` of this one, with just the instructions
+    /// they read (renumbered, in order).
+    pub fn restricted(&self, range: std::ops::Range<usize>) -> Program {
+        let outputs = &self.outputs[range];
+        let mut p = Program {
+            instrs: self.instrs.clone(),
+            extra: self.extra.clone(),
+            outputs: outputs.to_vec(),
+            call_args: self.call_args.clone(),
+            funcs: self.funcs.clone(),
+            max_args: self.max_args,
+        };
+        p = p.without_dead_code();
+        p
     }
 
     /// The program with outputs `order[0], order[1], ...` of this one.
@@ -778,8 +817,9 @@ mod tests {
         let prog = Program::compile(&ar, &roots, &mut { slot }, &rel).unwrap();
         let tape = prog.jacobian(&mut |s| (s.bank == 0 && s.index < 3).then_some(s.index));
         // Compacting the gradients after every few entries changes nothing.
-        let compacted =
-            prog.jacobian_compacting(&mut |s| (s.bank == 0 && s.index < 3).then_some(s.index), 2);
+        let compacted = prog
+            .clone()
+            .into_jacobian_compacting(&mut |s| (s.bank == 0 && s.index < 3).then_some(s.index), 2);
         assert_eq!(compacted.entries, tape.entries);
         assert_eq!(compacted.program.instrs.len(), tape.program.instrs.len());
         for (p, q) in compacted.program.instrs.iter().zip(&tape.program.instrs) {
@@ -828,6 +868,53 @@ mod tests {
         // Hash-consing shares a few more derivative subexpressions with the original (here:
         // `sin`, `cos` and squares that the expressions also contain); the tape recomputes them.
         assert!(tape.program.n_instructions() * 10 <= want_prog.n_instructions() * 12);
+    }
+
+    #[test]
+    fn halves_of_the_rows_give_the_same_jacobian() {
+        let mut ar = Arena::new();
+        let roots = model(&mut ar);
+        let rel = RelationTable::collect(&ar, &roots);
+        let prog = Program::compile(
+            &ar,
+            &roots,
+            &mut |s| {
+                Some(Slot {
+                    bank: 0,
+                    index: s.0,
+                })
+            },
+            &rel,
+        )
+        .unwrap();
+        let mut key = |s: Slot| (s.index < 3).then_some(s.index);
+        let whole = prog.jacobian(&mut key);
+        let h = roots.len() / 2;
+        let first = prog.restricted(0..h).into_jacobian(&mut key);
+        let second = prog.restricted(h..roots.len()).into_jacobian(&mut key);
+        assert!(first.program.n_instructions() < prog.n_instructions());
+        let mut entries = first.entries.clone();
+        entries.extend(second.entries.iter().map(|&(r, k)| (r + h as u32, k)));
+        assert_eq!(entries, whole.entries);
+        let bank = [0.7, 1.3, 0.4, 2.0];
+        let banks: [&[f64]; 1] = [&bank];
+        let ctx = EvalContext {
+            banks: &banks,
+            time: 0.3,
+            relations: None,
+        };
+        let eval = |p: &Program| {
+            let mut out = vec![0.0; p.n_outputs()];
+            p.eval(&mut p.workspace(), &ctx, &mut out);
+            out
+        };
+        let mut halves = eval(&first.program);
+        halves.extend(eval(&second.program));
+        let all = eval(&whole.program);
+        assert_eq!(halves.len(), all.len());
+        for (a, b) in halves.iter().zip(&all) {
+            assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()));
+        }
     }
 
     #[test]
