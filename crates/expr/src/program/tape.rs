@@ -681,24 +681,28 @@ impl Program {
     }
 
     /// A program computing only the outputs `range` of this one, with just the instructions
-    /// they read (renumbered, in order).
+    /// they read (renumbered, in order). A range beyond the outputs is cut to them.
     pub fn restricted(&self, range: std::ops::Range<usize>) -> Program {
-        let outputs = &self.outputs[range];
-        let mut p = Program {
+        let end = range.end.min(self.outputs.len());
+        let outputs = &self.outputs[range.start.min(end)..end];
+        Program {
             instrs: self.instrs.clone(),
             extra: self.extra.clone(),
             outputs: outputs.to_vec(),
             call_args: self.call_args.clone(),
             funcs: self.funcs.clone(),
             max_args: self.max_args,
-        };
-        p = p.without_dead_code();
-        p
+        }
+        .without_dead_code()
     }
 
-    /// The program with outputs `order[0], order[1], ...` of this one.
+    /// The program with outputs `order[0], order[1], ...` of this one (indices beyond its
+    /// outputs are left out).
     pub fn reorder_outputs(mut self, order: &[usize]) -> Program {
-        self.outputs = order.iter().map(|&k| self.outputs[k]).collect();
+        self.outputs = order
+            .iter()
+            .filter_map(|&k| self.outputs.get(k).copied())
+            .collect();
         self
     }
 }
@@ -937,6 +941,9 @@ mod tests {
             &rel,
         )
         .unwrap();
+        // A range beyond the outputs is cut to them (here: nothing is left).
+        let none = prog.restricted(1..4);
+        assert_eq!((none.n_outputs(), none.n_instructions()), (0, 0));
         let jac = prog.jacobian(&mut |s| Some(s.index));
         // d/dx = cos(x) * y, d/dy = sin(x): the product `e` itself is not computed.
         assert_eq!(jac.entries, [(0, 0), (0, 1)]);
