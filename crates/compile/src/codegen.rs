@@ -608,9 +608,7 @@ impl CompiledModel {
         cj: f64,
         values: &mut [f64],
     ) {
-        let mut out = std::mem::take(&mut ws.jac_out);
-        self.eval_jacobian_parts(ws, t, y, yp, rel, &mut out);
-        ws.jac_out = out;
+        self.eval_parts_into(&mut ws.jacobian, t, y, yp, rel, &mut ws.jac_out);
         values.fill(0.0);
         let ny = self.jac_y_pos.len();
         for (k, &p) in self.jac_y_pos.iter().enumerate() {
@@ -632,7 +630,20 @@ impl CompiledModel {
         rel: Option<&[bool]>,
         out: &mut [f64],
     ) {
-        for (part, (pws, pout)) in self.jacobian.iter().zip(&mut ws.jacobian) {
+        self.eval_parts_into(&mut ws.jacobian, t, y, yp, rel, out);
+    }
+
+    /// Runs every Jacobian part in its workspace and scatters its outputs into `out`.
+    fn eval_parts_into(
+        &self,
+        parts_ws: &mut [(Workspace, Vec<f64>)],
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        rel: Option<&[bool]>,
+        out: &mut [f64],
+    ) {
+        for (part, (pws, pout)) in self.jacobian.iter().zip(parts_ws) {
             run(&part.program, pws, &self.params, t, y, yp, rel, pout);
             for (&d, &v) in part.dest.iter().zip(pout.iter()) {
                 out[d as usize] = v;
