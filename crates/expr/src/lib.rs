@@ -27,7 +27,7 @@ mod table;
 pub use arena::{
     eval_binary, eval_unary, Arena, Binary, ExprId, FuncId, Node, RelOp, SymId, Unary,
 };
-pub use diff::{DiffError, SparseJacobian};
+pub use diff::DiffError;
 pub use external::{max_partial_error, ExternalFunction, FnExternal};
 pub use function::{ExprFunction, FunctionError};
 pub use program::{

@@ -829,13 +829,21 @@ mod tests {
         for (p, q) in compacted.program.instrs.iter().zip(&tape.program.instrs) {
             assert_eq!(format!("{p:?}"), format!("{q:?}"));
         }
-        let sym = ar.jacobian(&roots, &mut |s| s.0 < 3).unwrap();
+        // The symbolic partials, one `diff` per root and symbol; a partial that is the
+        // constant 0 is not an entry.
+        let zero = ar.zero();
         let mut want_entries = Vec::new();
         let mut want_exprs = Vec::new();
-        for i in 0..roots.len() {
-            for &(s, d) in sym.row(i) {
-                want_entries.push((i as u32, s.0));
-                want_exprs.push(d);
+        let mut syms = Vec::new();
+        for (i, &r) in roots.iter().enumerate() {
+            syms.clear();
+            ar.symbols(r, &mut syms);
+            for &s in syms.iter().filter(|s| s.0 < 3) {
+                let d = ar.diff(r, s).unwrap();
+                if d != zero {
+                    want_entries.push((i as u32, s.0));
+                    want_exprs.push(d);
+                }
             }
         }
         assert_eq!(tape.entries, want_entries, "same structure");
