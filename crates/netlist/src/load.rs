@@ -655,9 +655,8 @@ fn _assert_send() {
 mod tests {
     use super::*;
 
-    /// (model, diagnostics sorted as the loader sorts them) of `text`, converted from the full
-    /// tree or streamed.
-    fn convert(text: &str, stream: bool) -> String {
+    /// The model and diagnostics of `text`, converted from the full tree or streamed.
+    fn convert_model(text: &str, stream: bool) -> (ModelFile, Vec<Diagnostic>) {
         let id = FileId(0);
         let mut ctx = Ctx {
             src: text,
@@ -675,7 +674,13 @@ mod tests {
             (p.value, ModelFile::empty(id, Span::default()))
         };
         let m = ctx.model(&tree, partial);
-        let mut diags = ctx.diags;
+        (m, ctx.diags)
+    }
+
+    /// (model, diagnostics sorted as the loader sorts them) of `text`, converted from the full
+    /// tree or streamed.
+    fn convert(text: &str, stream: bool) -> String {
+        let (m, mut diags) = convert_model(text, stream);
         diags.sort_by_key(|d| (d.primary.file, d.primary.start));
         format!("{m:#?}\n{diags:#?}")
     }
@@ -712,23 +717,7 @@ mod tests {
             connections: [["B.p", "A.q", "A[2].q", "Z.p", "A", "B.x[1].y"]],
         )"#;
         for stream in [false, true] {
-            let id = FileId(0);
-            let mut ctx = Ctx {
-                src: text,
-                file: id,
-                prefix: String::new(),
-                diags: Vec::new(),
-                bad_conns: Vec::new(),
-            };
-            let (tree, partial) = if stream {
-                let mut sink = ModelSink::new(&mut ctx);
-                let p = syntax::parse_with(text, id, Some(&mut sink)).expect("parses");
-                (p.value, sink.into_model())
-            } else {
-                let p = syntax::parse(text, id).expect("parses");
-                (p.value, ModelFile::empty(id, Span::default()))
-            };
-            let m = ctx.model(&tree, partial);
+            let (m, _) = convert_model(text, stream);
             let found: Vec<Option<u32>> =
                 m.connections[0].paths.iter().map(|p| p.component).collect();
             // The duplicate `A` is not converted; an indexed head is left to the compiler.
