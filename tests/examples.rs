@@ -221,3 +221,25 @@ fn the_smoke_model_with_every_component_compiles_with_an_exact_jacobian() {
         "Jacobian differs from central differences by {err:e}"
     );
 }
+
+/// Every model variable is an output, whatever its instance is called: the compiler's own
+/// `aux<k>` unknowns are left out by their exact name, not by a prefix that also matched
+/// instances such as `auxC` (whose variables were silently missing from the results).
+#[test]
+fn outputs_keep_instances_whose_names_start_like_internal_ones() {
+    let text = std::fs::read_to_string(examples_dir().join("rc_circuit.ron"))
+        .expect("rc_circuit.ron")
+        .replace("\"C1\"", "\"auxC\"")
+        .replace("C1.", "auxC.");
+    let model = t2t::load_str("rc_aux.ron", &text).unwrap_or_else(|f| panic!("{f}"));
+    let c = t2t::compile(&model, &t2t::CompileOptions::default()).unwrap_or_else(|f| panic!("{f}"));
+    let m = c.model();
+    let names: Vec<String> = (0..m.n_outputs()).map(|k| m.output_name(k)).collect();
+    for want in ["auxC.v", "auxC.i", "auxC.p.v", "R1.v"] {
+        assert!(
+            names.iter().any(|n| n == want),
+            "{want} missing from {names:?}"
+        );
+    }
+    assert!(!names.iter().any(|n| n.starts_with("inStream(")));
+}

@@ -171,6 +171,17 @@ impl Columns {
     }
 }
 
+/// Whether a variable name is one the compiler made for itself rather than one of the model's:
+/// an `inStream(...)` placeholder, or an `aux<k>` unknown of index reduction. Model variables
+/// always carry an instance path (`auxPump.x`), so a component whose name merely starts with
+/// `aux` keeps its outputs.
+fn is_internal_name(name: &str) -> bool {
+    name.starts_with("inStream(")
+        || name
+            .strip_prefix("aux")
+            .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+}
+
 /// Generates the programs for `dae`. `replacement` gives, by symbol, the expression of every
 /// eliminated variable (for the outputs and initial equations); it is dropped as soon as those
 /// are built, before the programs compile.
@@ -231,10 +242,7 @@ pub fn generate(
     let mut output_syms = Vec::new();
     for i in 0..flat.syms.len() {
         let info = &flat.syms[i];
-        if !matches!(info.role, Role::Variable)
-            || flat.name(SymId(i as u32)).starts_with("inStream(")
-            || flat.name(SymId(i as u32)).starts_with("aux")
-        {
+        if !matches!(info.role, Role::Variable) || is_internal_name(flat.name(SymId(i as u32))) {
             continue;
         }
         let s = SymId(i as u32);
@@ -759,6 +767,28 @@ impl CompiledModel {
         for (k, o) in out.iter_mut().enumerate() {
             let (_, op, _, _) = self.relations.get(k);
             *o = op.holds(g[k], 0.0);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_internal_name;
+
+    #[test]
+    fn only_compiler_made_names_are_internal() {
+        for internal in ["inStream(P0.inlet.h_outflow)", "aux0", "aux17"] {
+            assert!(is_internal_name(internal), "{internal}");
+        }
+        for model in [
+            "auxC.v",
+            "aux",
+            "auxiliary.T",
+            "aux1.p.v",
+            "P0.aux3",
+            "C1.v",
+        ] {
+            assert!(!is_internal_name(model), "{model}");
         }
     }
 }
