@@ -466,6 +466,16 @@ impl Builder<'_> {
         syms: &mut Vec<SymId>,
         ders: &mut Vec<ExprId>,
     ) -> Option<ExprId> {
+        if let Some(s) = self.sink.arena().as_sym(x) {
+            // `der` of a single symbol (most `der()`s): the traversals, the sort and the
+            // forward sweep of the general path below would all end in `derivative(s)`. The
+            // sweep's constants are made as it makes them, so the nodes stay the same.
+            let d = self.sink.derivative(s).ok()?;
+            let arena = self.sink.arena();
+            arena.one();
+            arena.zero();
+            return Some(d);
+        }
         syms.clear();
         ders.clear();
         self.sink.arena().symbols(x, syms);
