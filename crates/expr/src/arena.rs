@@ -432,6 +432,9 @@ pub struct Arena {
     /// of megabytes of nodes: the bits answer from a table 64 times smaller, so only the rare
     /// operand that is one of these nodes is read.
     kinds: Vec<u64>,
+    /// Number of event relations (`Node::Rel` with `event: true`) among the nodes: most large
+    /// models have none, and a query for them can then skip the traversal of every root.
+    event_relations: usize,
 }
 
 /// Mixes two words into a hash (the folded multiply of foldhash/wyhash): every input bit reaches
@@ -628,7 +631,15 @@ impl Arena {
         if bits != 0 {
             self.kinds[i / 32] |= bits << (2 * (i % 32));
         }
+        if let Node::Rel { event: true, .. } = node {
+            self.event_relations += 1;
+        }
         self.nodes.push(node);
+    }
+
+    /// Whether any node is an event relation (`Node::Rel` with `event: true`), reachable or not.
+    pub fn has_event_relations(&self) -> bool {
+        self.event_relations > 0
     }
 
     /// The kind bits of `e` (see `kinds`).

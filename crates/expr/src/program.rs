@@ -49,6 +49,10 @@ impl RelationTable {
     /// Collects the event relations reachable from `roots`, in ascending node order.
     pub fn collect(arena: &Arena, roots: &[ExprId]) -> Self {
         let mut t = Self::default();
+        if !arena.has_event_relations() {
+            // None exists at all: the traversal of every root (a whole model) would find none.
+            return t;
+        }
         let mut marks = Marks::reachable(arena, roots);
         let _ = marks.for_each(|_, n| {
             if let Node::Rel {
@@ -613,5 +617,28 @@ mod tests {
             &mut out,
         );
         assert_eq!(out[1], 2.0);
+    }
+
+    /// Relations without events (inside derivatives, `noEvent`) are no indicators; an arena
+    /// without any event relation answers without traversing the roots, one with them finds
+    /// exactly the reachable ones.
+    #[test]
+    fn relation_table_sees_only_reachable_event_relations() {
+        let mut ar = Arena::new();
+        let x = ar.sym(SymId(0));
+        let p = ar.sym(SymId(1));
+        let live = ar.relation(RelOp::Gt, x, p, false);
+        let e = ar.if_then_else(live, x, p);
+        assert!(!ar.has_event_relations());
+        assert!(RelationTable::collect(&ar, &[e]).is_empty());
+        let unreached = ar.relation(RelOp::Lt, x, p, true);
+        assert!(ar.has_event_relations());
+        assert!(RelationTable::collect(&ar, &[e]).is_empty());
+        let reached = ar.relation(RelOp::Ge, x, p, true);
+        let f = ar.if_then_else(reached, p, x);
+        let rel = RelationTable::collect(&ar, &[e, f]);
+        assert_eq!(rel.len(), 1);
+        assert_eq!(rel.index_of(reached), Some(0));
+        assert_eq!(rel.index_of(unreached), None);
     }
 }
