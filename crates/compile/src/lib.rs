@@ -33,6 +33,31 @@ use std::time::Instant;
 
 use t2t_expr::SymId;
 
+/// The kept equations' residuals with their origins, moved out of the flat equation list
+/// (`kept` ascending, as alias elimination returns it): a clone would touch the two shared
+/// reference counts of each of hundreds of thousands of origins once more, for nothing.
+fn kept_origins(
+    flat_equations: Vec<FlatEquation>,
+    kept: &[usize],
+    residuals: Vec<t2t_expr::ExprId>,
+) -> Vec<(t2t_expr::ExprId, t2t_domain::EqOrigin)> {
+    if !kept.windows(2).all(|w| w[0] < w[1]) {
+        return kept
+            .iter()
+            .zip(residuals)
+            .map(|(&i, r)| (r, flat_equations[i].origin.clone()))
+            .collect();
+    }
+    let mut out = Vec::with_capacity(kept.len());
+    let mut all = flat_equations.into_iter().enumerate();
+    for (&i, r) in kept.iter().zip(residuals) {
+        if let Some((_, eq)) = all.by_ref().find(|&(j, _)| j == i) {
+            out.push((r, eq.origin));
+        }
+    }
+    out
+}
+
 /// Compiles a flat model: alias elimination, structural analysis and index reduction, code
 /// generation.
 ///
@@ -65,13 +90,7 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
     // The equations move into the DAE here; the flat model's list (every equation before alias
     // elimination, about 50 bytes each) would otherwise stay allocated through code generation,
     // the compile's peak, with no reader left.
-    let flat_equations = std::mem::take(&mut flat.equations);
-    let equations: Vec<_> = kept
-        .iter()
-        .zip(residuals)
-        .map(|(&i, r)| (r, flat_equations[i].origin.clone()))
-        .collect();
-    drop(flat_equations);
+    let equations = kept_origins(std::mem::take(&mut flat.equations), &kept, residuals);
     let unknowns: Vec<SymId> = (0..flat.syms.len())
         .filter(|&i| matches!(flat.syms[i].role, Role::Variable) && replacement[i].is_none())
         .map(|i| SymId(i as u32))
@@ -121,4 +140,41 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
     let nodes = compiled.flat.arena.len();
     compiled.stats.arena_nodes.push(("codegen", nodes));
     Ok(compiled)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use t2t_domain::EqOrigin;
+    use t2t_expr::ExprId;
+
+    fn eqs(arena: &mut t2t_expr::Arena, n: u32) -> Vec<FlatEquation> {
+        (0..n)
+            .map(|i| FlatEquation {
+                residual: arena.constant(f64::from(i)),
+                origin: EqOrigin {
+                    component: "c".into(),
+                    text: format!("eq{i}").into(),
+                    tag: Some(i),
+                },
+            })
+            .collect()
+    }
+
+    #[test]
+    fn kept_origins_pair_each_residual_with_its_equation() {
+        let mut arena = t2t_expr::Arena::new();
+        for kept in [vec![0, 2, 3, 6], vec![5, 1, 3], vec![], vec![6]] {
+            let residuals: Vec<ExprId> = kept
+                .iter()
+                .map(|&i| arena.constant(100.0 + i as f64))
+                .collect();
+            let all = eqs(&mut arena, 7);
+            let got = kept_origins(all, &kept, residuals.clone());
+            let texts: Vec<String> = got.iter().map(|(_, o)| o.text.to_string()).collect();
+            let want: Vec<String> = kept.iter().map(|i| format!("eq{i}")).collect();
+            assert_eq!(texts, want, "{kept:?}");
+            assert_eq!(got.iter().map(|e| e.0).collect::<Vec<_>>(), residuals);
+        }
+    }
 }
