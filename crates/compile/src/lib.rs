@@ -27,7 +27,9 @@ pub use flat::{
     ConnectionAlias, ConnectionText, FlatEquation, FlatModel, Flattener, InstanceInfo, PortInfo,
     Role, SymInfo,
 };
-pub use instantiate::{instantiate, instantiate_with, ModelInfo, SpanIndex};
+pub use instantiate::{
+    instantiate, instantiate_threads, instantiate_with, ModelInfo, SpanIndex, Threads,
+};
 
 use std::time::Instant;
 
