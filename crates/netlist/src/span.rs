@@ -1,6 +1,8 @@
 //! Source files, byte spans and line:column lookup.
 
+use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 /// Identifies one file in a [`SourceMap`] (index into [`SourceMap::files`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
@@ -138,7 +140,7 @@ pub(crate) fn escape_len(s: &str) -> (usize, usize) {
 }
 
 /// One loaded source file.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct SourceFile {
     /// Path as displayed in diagnostics (relative to the workspace root or as given).
     pub name: String,
@@ -146,28 +148,47 @@ pub struct SourceFile {
     pub path: PathBuf,
     /// Full text.
     pub text: String,
-    line_starts: Vec<usize>,
+    /// Byte offsets of the line starts, found on first use: only diagnostics need them, and
+    /// scanning a large generated file for them cost a few percent of loading it.
+    line_starts: OnceLock<Vec<usize>>,
+}
+
+impl fmt::Debug for SourceFile {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("SourceFile")
+            .field("name", &self.name)
+            .field("path", &self.path)
+            .field("text", &self.text)
+            .field("line_starts", &self.line_starts())
+            .finish()
+    }
 }
 
 impl SourceFile {
     /// Creates a source file record.
     pub fn new(name: impl Into<String>, path: impl Into<PathBuf>, text: impl Into<String>) -> Self {
-        let text = text.into();
-        let mut line_starts = vec![0];
-        line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
         SourceFile {
             name: name.into(),
             path: path.into(),
-            text,
-            line_starts,
+            text: text.into(),
+            line_starts: OnceLock::new(),
         }
+    }
+
+    fn line_starts(&self) -> &[usize] {
+        self.line_starts.get_or_init(|| {
+            let mut starts = vec![0];
+            starts.extend(self.text.match_indices('\n').map(|(i, _)| i + 1));
+            starts
+        })
     }
 
     /// 1-based (line, column) of a byte offset; the column counts characters.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
         let offset = offset.min(self.text.len());
-        let line = self.line_starts.partition_point(|&s| s <= offset).max(1) - 1;
-        let ls = self.line_starts[line];
+        let line_starts = self.line_starts();
+        let line = line_starts.partition_point(|&s| s <= offset).max(1) - 1;
+        let ls = line_starts[line];
         let col = self
             .text
             .get(ls..offset)
@@ -178,12 +199,12 @@ impl SourceFile {
 
     /// Text of 1-based line `line` without its newline (empty if out of range).
     pub fn line_text(&self, line: usize) -> &str {
-        if line == 0 || line > self.line_starts.len() {
+        let line_starts = self.line_starts();
+        if line == 0 || line > line_starts.len() {
             return "";
         }
-        let s = self.line_starts[line - 1];
-        let e = self
-            .line_starts
+        let s = line_starts[line - 1];
+        let e = line_starts
             .get(line)
             .map(|&e| e - 1)
             .unwrap_or(self.text.len());
@@ -192,10 +213,11 @@ impl SourceFile {
 
     /// Byte offset of 1-based `line`, `col` (column counted in characters), clamped to the text.
     pub fn offset_of(&self, line: usize, col: usize) -> usize {
-        if line == 0 || self.line_starts.is_empty() {
+        let line_starts = self.line_starts();
+        if line == 0 || line_starts.is_empty() {
             return 0;
         }
-        let Some(&ls) = self.line_starts.get(line - 1) else {
+        let Some(&ls) = line_starts.get(line - 1) else {
             return self.text.len();
         };
         let rest = &self.text[ls..];
