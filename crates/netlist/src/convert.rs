@@ -1419,20 +1419,20 @@ impl<'t> Sink<'t> for ModelSink<'_, '_, 't> {
         self.streaming.is_some()
     }
 
-    fn entry(&mut self, key: SVal<'t>, value: SVal<'t>) {
+    fn entry(&mut self, key: SVal<'t>, value: &SVal<'t>) {
         if self.streaming == Some(Streamed::Components) {
             if let Some(k) = self
                 .ctx
                 .streamed_key(&mut self.keys, key, "`components`", "")
             {
-                self.ctx.component_entry(&mut self.model, k, &value);
+                self.ctx.component_entry(&mut self.model, k, value);
             }
         }
     }
 
-    fn item(&mut self, item: SVal<'t>) {
+    fn item(&mut self, item: &SVal<'t>) {
         if self.streaming == Some(Streamed::Connections) {
-            self.ctx.connection_set(&mut self.model, &item);
+            self.ctx.connection_set(&mut self.model, item);
         }
     }
 }

@@ -31,6 +31,10 @@ pub(crate) struct SyntaxError {
     pub help: Option<(Span, String)>,
 }
 
+/// Results inside the lexer and parser: the error is boxed so that the `Ok` values (tokens and
+/// values, passed along for every token) are not moved around in a result as large as an error.
+type PResult<T> = Result<T, Box<SyntaxError>>;
+
 /// A parsed value with its span.
 #[derive(Clone, Debug)]
 pub(crate) struct SVal<'a> {
@@ -114,10 +118,11 @@ pub(crate) trait Sink<'a> {
     /// Called for every field of the root struct, in order, after its `:`; returns whether to
     /// stream its value (only a map or a list can be streamed).
     fn stream(&mut self, field: &str, opening: Opening) -> bool;
-    /// One `key: value` entry of the streamed map.
-    fn entry(&mut self, key: SVal<'a>, value: SVal<'a>);
-    /// One item of the streamed list.
-    fn item(&mut self, item: SVal<'a>);
+    /// One `key: value` entry of the streamed map (the parser reuses the value's vectors
+    /// afterwards).
+    fn entry(&mut self, key: SVal<'a>, value: &SVal<'a>);
+    /// One item of the streamed list (the parser reuses its vectors afterwards).
+    fn item(&mut self, item: &SVal<'a>);
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -161,9 +166,6 @@ struct Lexer<'a> {
     plain: bool,
 }
 
-fn is_ident_start(c: char) -> bool {
-    c.is_ascii_alphabetic() || c == '_'
-}
 fn is_ident_char(c: char) -> bool {
     c.is_ascii_alphanumeric() || c == '_'
 }
@@ -223,13 +225,35 @@ fn is_plain_number(s: &str) -> bool {
     i == b.len() && (!integer || int <= 18)
 }
 
+/// Exact powers of ten as doubles (`10^22` is the largest).
+static POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// `m * 10^scale` when one correctly rounded operation computes it: `m <= 2^53` and `10^|scale|`
+/// with `|scale| <= 22` are exact doubles, so the product or quotient is the correctly rounded
+/// value of the decimal, as `str::parse` gives it (this is its own fast path, without its
+/// general setup). `None` otherwise.
+fn exact_decimal(m: u64, scale: i64) -> Option<f64> {
+    if m > 1 << 53 || scale.unsigned_abs() > 22 {
+        return None;
+    }
+    let p = POW10[scale.unsigned_abs() as usize];
+    Some(if scale < 0 {
+        m as f64 / p
+    } else {
+        m as f64 * p
+    })
+}
+
 impl<'a> Lexer<'a> {
-    fn err(&self, msg: impl Into<String>, start: usize, end: usize) -> SyntaxError {
-        SyntaxError {
+    fn err(&self, msg: impl Into<String>, start: usize, end: usize) -> Box<SyntaxError> {
+        Box::new(SyntaxError {
             msg: msg.into(),
             span: Span::new(self.file, start, end),
             help: None,
-        }
+        })
     }
 
     fn peek_char(&self) -> Option<char> {
@@ -240,7 +264,7 @@ impl<'a> Lexer<'a> {
         }
     }
 
-    fn skip_ws(&mut self) -> Result<(), SyntaxError> {
+    fn skip_ws(&mut self) -> PResult<()> {
         let b = self.src.as_bytes();
         loop {
             // The common whitespace bytes first, without decoding characters.
@@ -298,72 +322,118 @@ impl<'a> Lexer<'a> {
         }
     }
 
-    fn next(&mut self) -> Result<(Tok<'a>, Span), SyntaxError> {
+    /// The next token. Punctuation after ASCII whitespace, most of the tokens of a file, is
+    /// lexed here, without the setup of [`Lexer::token`], which lexes everything else.
+    fn next(&mut self) -> PResult<(Tok<'a>, Span)> {
+        let b = self.src.as_bytes();
+        let mut i = self.pos;
+        while i < b.len() && matches!(b[i], b' ' | b'\t' | b'\n' | b'\r') {
+            i += 1;
+        }
+        self.pos = i;
+        let t = match b.get(i) {
+            Some(b'(') => Tok::LParen,
+            Some(b')') => Tok::RParen,
+            Some(b'[') => Tok::LBracket,
+            Some(b']') => Tok::RBracket,
+            Some(b'{') => Tok::LBrace,
+            Some(b'}') => Tok::RBrace,
+            Some(b':') => Tok::Colon,
+            Some(b',') => Tok::Comma,
+            _ => return self.token(),
+        };
+        self.pos = i + 1;
+        Ok((t, Span::new(self.file, i, i + 1)))
+    }
+
+    /// Any token, after any whitespace and comments.
+    fn token(&mut self) -> PResult<(Tok<'a>, Span)> {
         self.skip_ws()?;
         let start = self.pos;
-        let Some(c) = self.peek_char() else {
+        let b = self.src.as_bytes();
+        // Dispatch on the byte: every token starts with an ASCII byte, so a character is only
+        // decoded for the error message about a non-ASCII one.
+        let Some(&c) = b.get(start) else {
             return Ok((Tok::Eof, Span::new(self.file, start, start)));
         };
-        let single = |t: Tok<'a>, l: &mut Self| {
-            l.pos += 1;
-            Ok((t, Span::new(l.file, start, start + 1)))
-        };
-        match c {
-            '(' => single(Tok::LParen, self),
-            ')' => single(Tok::RParen, self),
-            '[' => single(Tok::LBracket, self),
-            ']' => single(Tok::RBracket, self),
-            '{' => single(Tok::LBrace, self),
-            '}' => single(Tok::RBrace, self),
-            ':' => single(Tok::Colon, self),
-            ',' => single(Tok::Comma, self),
-            '"' => self.string(start),
-            'r' if self.src[start + 1..].starts_with('"')
-                || self.src[start + 1..].starts_with("#\"")
-                || self.src[start + 1..].starts_with("##") =>
+        let single = match c {
+            b'(' => Tok::LParen,
+            b')' => Tok::RParen,
+            b'[' => Tok::LBracket,
+            b']' => Tok::RBracket,
+            b'{' => Tok::LBrace,
+            b'}' => Tok::RBrace,
+            b':' => Tok::Colon,
+            b',' => Tok::Comma,
+            b'"' => return self.string(start),
+            b'r' if matches!(b.get(start + 1), Some(b'"'))
+                || b[start + 1..].starts_with(b"#\"")
+                || b[start + 1..].starts_with(b"##") =>
             {
-                self.raw_string(start)
+                return self.raw_string(start)
             }
-            c if c.is_ascii_digit() || c == '-' || c == '+' || c == '.' => self.number(start),
-            c if is_ident_start(c) => {
-                if self.src[start..].starts_with("r#") {
+            b'0'..=b'9' | b'-' | b'+' | b'.' => return self.number(start),
+            c if c.is_ascii_alphabetic() || c == b'_' => {
+                if b[start..].starts_with(b"r#") {
                     self.plain = false;
                     self.pos += 2;
                 }
                 let id_start = self.pos;
-                let b = self.src.as_bytes();
-                while self.pos < b.len() && is_ident_char(b[self.pos] as char) {
+                while self.pos < b.len()
+                    && (b[self.pos].is_ascii_alphanumeric() || b[self.pos] == b'_')
+                {
                     self.pos += 1;
                 }
-                let s = &self.src[id_start..self.pos];
-                if s.is_empty() {
+                if self.pos == id_start {
                     return Err(self.err("expected an identifier after `r#`", start, self.pos));
                 }
-                Ok((Tok::Ident(s), Span::new(self.file, start, self.pos)))
+                let s = &self.src[id_start..self.pos];
+                return Ok((Tok::Ident(s), Span::new(self.file, start, self.pos)));
             }
-            '\'' => Err(self.err(
-                "character literals are not supported; use a double-quoted string",
-                start,
-                start + 1,
-            )),
-            c => Err(self.err(
-                format!("unexpected character `{c}`"),
-                start,
-                start + c.len_utf8(),
-            )),
-        }
+            b'\'' => {
+                return Err(self.err(
+                    "character literals are not supported; use a double-quoted string",
+                    start,
+                    start + 1,
+                ))
+            }
+            _ => {
+                let c = self.src[start..].chars().next().unwrap_or('\0');
+                return Err(self.err(
+                    format!("unexpected character `{c}`"),
+                    start,
+                    start + c.len_utf8(),
+                ));
+            }
+        };
+        self.pos = start + 1;
+        Ok((single, Span::new(self.file, start, start + 1)))
     }
 
-    fn string(&mut self, start: usize) -> Result<(Tok<'a>, Span), SyntaxError> {
+    fn string(&mut self, start: usize) -> PResult<(Tok<'a>, Span)> {
         self.pos += 1;
         // Fast path: up to the closing quote without escapes, the content is a slice.
         let b = self.src.as_bytes();
         let content = self.pos;
-        while self.pos < b.len() && b[self.pos] != b'"' && b[self.pos] != b'\\' {
-            if b[self.pos] < 0x20 {
-                self.plain = false;
+        loop {
+            let rest = &b[self.pos..];
+            match rest
+                .iter()
+                .position(|&c| c == b'"' || c == b'\\' || c < 0x20)
+            {
+                Some(n) if rest[n] < 0x20 => {
+                    self.plain = false;
+                    self.pos += n + 1;
+                }
+                Some(n) => {
+                    self.pos += n;
+                    break;
+                }
+                None => {
+                    self.pos = b.len();
+                    break;
+                }
             }
-            self.pos += 1;
         }
         if self.pos >= b.len() {
             return Err(self.err("unterminated string", start, start + 1));
@@ -474,7 +544,7 @@ impl<'a> Lexer<'a> {
         }
     }
 
-    fn raw_string(&mut self, start: usize) -> Result<(Tok<'a>, Span), SyntaxError> {
+    fn raw_string(&mut self, start: usize) -> PResult<(Tok<'a>, Span)> {
         self.plain = false;
         self.pos += 1;
         let hashes = self.src[self.pos..]
@@ -505,37 +575,45 @@ impl<'a> Lexer<'a> {
     /// sign or radix prefix to strip and parse the same digits); `None` for anything else.
     fn decimal(&mut self, start: usize) -> Option<(Tok<'a>, Span)> {
         let b = self.src.as_bytes();
-        let digits = |mut i: usize| {
+        // The end of the digits from `i`, and `m` followed by them (wrapping: only used when
+        // there are few enough digits).
+        let digits = |mut i: usize, mut m: u64| {
             while i < b.len() && b[i].is_ascii_digit() {
+                m = m.wrapping_mul(10).wrapping_add(u64::from(b[i] - b'0'));
                 i += 1;
             }
-            i
+            (i, m)
         };
         let neg = b.get(start) == Some(&b'-');
         let body = start + usize::from(neg);
-        let mut i = digits(body);
+        let (mut i, mut m) = digits(body, 0);
         let int = i - body;
         if int == 0 {
             return None;
         }
         let mut integer = true;
+        let mut frac = 0;
         if b.get(i) == Some(&b'.') {
-            let j = digits(i + 1);
+            let (j, mf) = digits(i + 1, m);
             if j == i + 1 {
                 return None;
             }
-            i = j;
+            frac = j - (i + 1);
+            (i, m) = (j, mf);
             integer = false;
         }
+        let mut exp: Option<i64> = Some(0);
         if matches!(b.get(i), Some(b'e' | b'E')) {
             let mut j = i + 1;
+            let exp_neg = b.get(j) == Some(&b'-');
             if matches!(b.get(j), Some(b'+' | b'-')) {
                 j += 1;
             }
-            let k = digits(j);
+            let (k, e) = digits(j, 0);
             if k == j {
                 return None;
             }
+            exp = (k - j <= 4).then_some(if exp_neg { -(e as i64) } else { e as i64 });
             i = k;
             integer = false;
         }
@@ -545,7 +623,14 @@ impl<'a> Lexer<'a> {
         {
             return None;
         }
-        let v = self.src[body..i].parse::<f64>().ok()?;
+        let exact = match exp {
+            Some(e) if int + frac <= 19 => exact_decimal(m, e - frac as i64),
+            _ => None,
+        };
+        let v = match exact {
+            Some(v) => v,
+            None => self.src[body..i].parse::<f64>().ok()?,
+        };
         if integer && int > 18 {
             self.plain = false;
         }
@@ -556,7 +641,7 @@ impl<'a> Lexer<'a> {
         ))
     }
 
-    fn number(&mut self, start: usize) -> Result<(Tok<'a>, Span), SyntaxError> {
+    fn number(&mut self, start: usize) -> PResult<(Tok<'a>, Span)> {
         if let Some(t) = self.decimal(start) {
             return Ok(t);
         }
@@ -564,7 +649,7 @@ impl<'a> Lexer<'a> {
     }
 
     /// Every number literal [`Lexer::number`] accepts, and the errors.
-    fn any_number(&mut self, start: usize) -> Result<(Tok<'a>, Span), SyntaxError> {
+    fn any_number(&mut self, start: usize) -> PResult<(Tok<'a>, Span)> {
         let b = self.src.as_bytes();
         let mut i = start;
         if i < b.len() && (b[i] == b'-' || b[i] == b'+') {
@@ -631,11 +716,11 @@ impl<'a> Lexer<'a> {
         };
         match v {
             Some(v) => Ok((Tok::Num(if neg { -v } else { v }), span)),
-            None => Err(SyntaxError {
+            None => Err(Box::new(SyntaxError {
                 msg: format!("invalid number `{}`", &self.src[start..i]),
                 span,
                 help: None,
-            }),
+            })),
         }
     }
 }
@@ -649,10 +734,64 @@ struct Parser<'a, 's> {
     prev_end: usize,
     /// Receiver of the root struct's streamed collections.
     sink: Option<&'s mut dyn Sink<'a>>,
+    /// Emptied vectors of streamed entries, reused for the next entries: a generated model's
+    /// entries all have the same shape, so after the first one the parser stops allocating.
+    pool: Pool<'a>,
+}
+
+/// Empty vectors (with capacity) for [`Parser`] to fill instead of allocating.
+#[derive(Default)]
+struct Pool<'a> {
+    items: Vec<Vec<SVal<'a>>>,
+    fields: Vec<Vec<SField<'a>>>,
+    entries: Vec<Vec<(SVal<'a>, SVal<'a>)>>,
+}
+
+impl<'a> Pool<'a> {
+    /// Takes the vectors out of `kind` (and its children), emptied, for reuse.
+    fn recycle(&mut self, kind: &mut SKind<'a>) {
+        // The children are emptied in place (not moved out): an `SVal` is large.
+        match kind {
+            SKind::List(items) | SKind::Tuple(_, items) => {
+                for it in items.iter_mut() {
+                    self.recycle_child(&mut it.kind);
+                }
+                items.clear();
+                self.items.push(std::mem::take(items));
+            }
+            SKind::Struct(_, fields) => {
+                for f in fields.iter_mut() {
+                    self.recycle_child(&mut f.value.kind);
+                }
+                fields.clear();
+                self.fields.push(std::mem::take(fields));
+            }
+            SKind::Map(entries) => {
+                for (k, v) in entries.iter_mut() {
+                    self.recycle_child(&mut k.kind);
+                    self.recycle_child(&mut v.kind);
+                }
+                entries.clear();
+                self.entries.push(std::mem::take(entries));
+            }
+            SKind::Num(_) | SKind::Bool(_) | SKind::Str(_) | SKind::Ident(_) => {}
+        }
+    }
+
+    /// [`Pool::recycle`] for a child, whose kind is mostly an atom (checked without a call).
+    #[inline]
+    fn recycle_child(&mut self, kind: &mut SKind<'a>) {
+        if !matches!(
+            kind,
+            SKind::Num(_) | SKind::Bool(_) | SKind::Str(_) | SKind::Ident(_)
+        ) {
+            self.recycle(kind);
+        }
+    }
 }
 
 impl<'a> Parser<'a, '_> {
-    fn bump(&mut self) -> Result<(Tok<'a>, Span), SyntaxError> {
+    fn bump(&mut self) -> PResult<(Tok<'a>, Span)> {
         let next = self.lex.next()?;
         self.prev_end = self.span.end;
         Ok((
@@ -661,7 +800,7 @@ impl<'a> Parser<'a, '_> {
         ))
     }
 
-    fn unexpected(&self, expected: &str) -> SyntaxError {
+    fn unexpected(&self, expected: &str) -> Box<SyntaxError> {
         let mut help = None;
         if expected.starts_with("`,`")
             && self
@@ -675,14 +814,14 @@ impl<'a> Parser<'a, '_> {
                 "a `,` is probably missing here".to_string(),
             ));
         }
-        SyntaxError {
+        Box::new(SyntaxError {
             msg: format!("expected {expected}, found {}", tok_desc(&self.tok)),
             span: self.span,
             help,
-        }
+        })
     }
 
-    fn expect(&mut self, t: Tok, expected: &str) -> Result<Span, SyntaxError> {
+    fn expect(&mut self, t: Tok, expected: &str) -> PResult<Span> {
         // Only punctuation is expected: comparing the variants is enough (and cheaper than the
         // derived comparison, which also looks at the payloads).
         if std::mem::discriminant(&self.tok) == std::mem::discriminant(&t) {
@@ -718,13 +857,30 @@ impl<'a> Parser<'a, '_> {
         matches!(l.next(), Ok((Tok::Colon, _)))
     }
 
-    fn value(&mut self, depth: usize) -> Result<SVal<'a>, SyntaxError> {
+    /// [`Parser::value`] for an element of a collection, most often a string or a number:
+    /// those are taken here, without the call (and its large frame) for a whole value.
+    #[inline]
+    fn element(&mut self, depth: usize) -> PResult<SVal<'a>> {
+        // Up to `PLAIN_DEPTH`, `value` has no depth check to make for an atom.
+        if depth <= PLAIN_DEPTH && matches!(self.tok, Tok::Num(_) | Tok::Str(_)) {
+            let span = self.span;
+            let kind = match self.bump()?.0 {
+                Tok::Num(v) => SKind::Num(v),
+                Tok::Str(s) => SKind::Str(s),
+                _ => unreachable!("checked above"),
+            };
+            return Ok(SVal { kind, span });
+        }
+        self.value(depth)
+    }
+
+    fn value(&mut self, depth: usize) -> PResult<SVal<'a>> {
         if depth > MAX_DEPTH {
-            return Err(SyntaxError {
+            return Err(Box::new(SyntaxError {
                 msg: format!("nesting deeper than {MAX_DEPTH} levels"),
                 span: self.span,
                 help: None,
-            });
+            }));
         }
         if depth > PLAIN_DEPTH {
             self.lex.plain = false;
@@ -736,9 +892,9 @@ impl<'a> Parser<'a, '_> {
             Tok::LParen => return self.paren(None, start, depth),
             Tok::LBracket => {
                 self.bump()?;
-                let mut items = Vec::new();
+                let mut items = self.pool.items.pop().unwrap_or_default();
                 while !matches!(self.tok, Tok::RBracket) {
-                    items.push(self.value(depth + 1)?);
+                    items.push(self.element(depth + 1)?);
                     if matches!(self.tok, Tok::Comma) {
                         self.bump()?;
                     } else if !matches!(self.tok, Tok::RBracket) {
@@ -753,14 +909,14 @@ impl<'a> Parser<'a, '_> {
             }
             Tok::LBrace => {
                 self.bump()?;
-                let mut items = Vec::new();
+                let mut items = self.pool.entries.pop().unwrap_or_default();
                 while !matches!(self.tok, Tok::RBrace) {
-                    let k = self.value(depth + 1)?;
+                    let k = self.element(depth + 1)?;
                     if !matches!(k.kind, SKind::Str(_)) {
                         self.lex.plain = false;
                     }
                     self.expect(Tok::Colon, "`:` after map key")?;
-                    let v = self.value(depth + 1)?;
+                    let v = self.element(depth + 1)?;
                     items.push((k, v));
                     if matches!(self.tok, Tok::Comma) {
                         self.bump()?;
@@ -810,7 +966,7 @@ impl<'a> Parser<'a, '_> {
     }
 
     /// The value of field `fname` of the root struct: streamed to the sink if it wants it.
-    fn root_field(&mut self, fname: &str, depth: usize) -> Result<SVal<'a>, SyntaxError> {
+    fn root_field(&mut self, fname: &str, depth: usize) -> PResult<SVal<'a>> {
         let opening = match self.tok {
             Tok::LBrace => Opening::Map,
             Tok::LBracket => Opening::List,
@@ -828,15 +984,16 @@ impl<'a> Parser<'a, '_> {
         self.bump()?;
         let kind = if opening == Opening::Map {
             while !matches!(self.tok, Tok::RBrace) {
-                let k = self.value(depth + 1)?;
+                let k = self.element(depth + 1)?;
                 if !matches!(k.kind, SKind::Str(_)) {
                     self.lex.plain = false;
                 }
                 self.expect(Tok::Colon, "`:` after map key")?;
-                let v = self.value(depth + 1)?;
+                let mut v = self.value(depth + 1)?;
                 if let Some(sink) = self.sink.as_mut() {
-                    sink.entry(k, v);
+                    sink.entry(k, &v);
                 }
+                self.pool.recycle(&mut v.kind);
                 if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
                 } else if !matches!(self.tok, Tok::RBrace) {
@@ -846,10 +1003,11 @@ impl<'a> Parser<'a, '_> {
             SKind::Map(Vec::new())
         } else {
             while !matches!(self.tok, Tok::RBracket) {
-                let item = self.value(depth + 1)?;
+                let mut item = self.value(depth + 1)?;
                 if let Some(sink) = self.sink.as_mut() {
-                    sink.item(item);
+                    sink.item(&item);
                 }
+                self.pool.recycle(&mut item.kind);
                 if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
                 } else if !matches!(self.tok, Tok::RBracket) {
@@ -870,7 +1028,7 @@ impl<'a> Parser<'a, '_> {
         name: Option<(&'a str, Span)>,
         start: Span,
         depth: usize,
-    ) -> Result<SVal<'a>, SyntaxError> {
+    ) -> PResult<SVal<'a>> {
         self.expect(Tok::LParen, "`(`")?;
         let is_struct = matches!(self.tok, Tok::RParen)
             || (matches!(self.tok, Tok::Ident(_)) && self.second_is_colon());
@@ -879,7 +1037,7 @@ impl<'a> Parser<'a, '_> {
             if matches!(self.tok, Tok::RParen) || is_some {
                 self.lex.plain = false;
             }
-            let mut fields = Vec::new();
+            let mut fields = self.pool.fields.pop().unwrap_or_default();
             while !matches!(self.tok, Tok::RParen) {
                 let Tok::Ident(fname) = self.tok else {
                     return Err(self.unexpected("a field name"));
@@ -892,7 +1050,7 @@ impl<'a> Parser<'a, '_> {
                 let value = if depth == 0 && self.sink.is_some() {
                     self.root_field(fname, depth + 1)?
                 } else {
-                    self.value(depth + 1)?
+                    self.element(depth + 1)?
                 };
                 fields.push(SField {
                     name: fname,
@@ -911,10 +1069,10 @@ impl<'a> Parser<'a, '_> {
                 span: Span::new(start.file, start.start, end.end),
             })
         } else {
-            let mut items = Vec::new();
+            let mut items = self.pool.items.pop().unwrap_or_default();
             let mut trailing_comma = false;
             while !matches!(self.tok, Tok::RParen) {
-                items.push(self.value(depth + 1)?);
+                items.push(self.element(depth + 1)?);
                 trailing_comma = matches!(self.tok, Tok::Comma);
                 if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
@@ -947,6 +1105,14 @@ pub(crate) fn parse_with<'a>(
     file: FileId,
     sink: Option<&mut dyn Sink<'a>>,
 ) -> Result<Parsed<'a>, SyntaxError> {
+    parse_boxed(src, file, sink).map_err(|e| *e)
+}
+
+fn parse_boxed<'a>(
+    src: &'a str,
+    file: FileId,
+    sink: Option<&mut dyn Sink<'a>>,
+) -> PResult<Parsed<'a>> {
     let mut lex = Lexer {
         src,
         pos: 0,
@@ -961,6 +1127,7 @@ pub(crate) fn parse_with<'a>(
         span,
         prev_end: 0,
         sink,
+        pool: Pool::default(),
     };
     let v = p.value(0)?;
     if !matches!(p.tok, Tok::Eof) {
@@ -1009,6 +1176,71 @@ mod tests {
             "--1",
         ] {
             assert!(!is_plain_number(not), "{not}");
+        }
+    }
+
+    /// The exact fast path of [`Lexer::decimal`] gives the bits `str::parse` gives.
+    #[test]
+    fn decimals_parse_as_str_parse() {
+        let mut r = Rng(0x9E37_79B9_7F4A_7C15);
+        let mut lits: Vec<String> = [
+            "0",
+            "0.0",
+            "1",
+            "0.1",
+            "0.01",
+            "0.8",
+            "1e-4",
+            "2e5",
+            "300.0",
+            "199990.0",
+            "1e22",
+            "1e23",
+            "1e-22",
+            "1e-23",
+            "9007199254740992",
+            "9007199254740993",
+            "4.9e-324",
+            "1.7976931348623157e308",
+            "123456789012345678",
+            "1234567890123456789",
+            "12345678901234567890",
+            "0.30000000000000004",
+            "00000000000000000001",
+            "1e0004",
+            "1e00004",
+            "5e-1",
+            "2.5E+10",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        for _ in 0..20_000 {
+            let int = r.next() % 10u64.pow(1 + r.below(12) as u32);
+            let mut l = int.to_string();
+            if r.below(2) == 0 {
+                let f = r.next() % 10u64.pow(1 + r.below(9) as u32);
+                l.push_str(&format!(".{:0w$}", f, w = 1 + r.below(8)));
+            }
+            if r.below(2) == 0 {
+                l.push_str(&format!("e{}{}", ["", "+", "-"][r.below(3)], r.below(40)));
+            }
+            lits.push(l);
+        }
+        for l in &lits {
+            for lit in [l.clone(), format!("-{l}")] {
+                let mut lex = Lexer {
+                    src: &lit,
+                    pos: 0,
+                    file: FileId(0),
+                    plain: true,
+                };
+                let Some((Tok::Num(v), _)) = lex.decimal(0) else {
+                    panic!("{lit} is a decimal");
+                };
+                let want: f64 = lit.parse().unwrap();
+                assert_eq!(v.to_bits(), want.to_bits(), "{lit}");
+            }
         }
     }
 
