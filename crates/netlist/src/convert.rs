@@ -74,9 +74,12 @@ pub const EXPERIMENT_FIELDS: &[&str] = &[
 
 /// True if `s` is an identifier `[A-Za-z_][A-Za-z0-9_]*`.
 pub fn is_identifier(s: &str) -> bool {
-    let mut c = s.chars();
-    matches!(c.next(), Some(f) if f.is_ascii_alphabetic() || f == '_')
-        && c.all(|c| c.is_ascii_alphanumeric() || c == '_')
+    // Bytes, not characters: every byte of an identifier is ASCII.
+    let b = s.as_bytes();
+    matches!(b.first(), Some(f) if f.is_ascii_alphabetic() || *f == b'_')
+        && b[1..]
+            .iter()
+            .all(|c| c.is_ascii_alphanumeric() || *c == b'_')
 }
 
 /// Parses a port path `a.b[2].c` into segments, or returns (byte offset, message) of the problem.
@@ -226,6 +229,61 @@ impl fmt::Display for Indexed<'_> {
 /// hash map to allocate for the many one-entry `params` maps).
 const LINEAR_MAP: usize = 8;
 
+/// The number of entries of `v` if it is a map (accepted or not), else 0.
+fn map_len(v: &SVal) -> usize {
+    match &v.kind {
+        SKind::Map(items) => items.len(),
+        _ => 0,
+    }
+}
+
+/// The most fields any struct of the schema allows (see [`Known`]).
+const MAX_FIELDS: usize = 10;
+
+const _: () = {
+    let lists = [
+        MODEL_FIELDS,
+        COMPONENT_FIELDS,
+        TYPE_FIELDS,
+        FUNCTION_FIELDS,
+        PORT_FIELDS,
+        PARAM_FIELDS,
+        VAR_FIELDS,
+        EXPERIMENT_FIELDS,
+    ];
+    let mut i = 0;
+    while i < lists.len() {
+        assert!(lists[i].len() <= MAX_FIELDS);
+        i += 1;
+    }
+};
+
+/// The known fields of a struct in file order, as [`Ctx::fields`] returns them: at most one per
+/// allowed name, so they fit in an array (no vector to allocate per component).
+#[derive(Clone, Copy)]
+struct Known<'v, 't> {
+    fields: [Option<&'v SField<'t>>; MAX_FIELDS],
+    len: usize,
+}
+
+impl<'v, 't> IntoIterator for Known<'v, 't> {
+    type Item = &'v SField<'t>;
+    type IntoIter = std::iter::Flatten<std::array::IntoIter<Option<&'v SField<'t>>, MAX_FIELDS>>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.fields.into_iter().flatten()
+    }
+}
+
+impl<'v, 't> IntoIterator for &Known<'v, 't> {
+    type Item = &'v SField<'t>;
+    type IntoIter = std::iter::Flatten<std::array::IntoIter<Option<&'v SField<'t>>, MAX_FIELDS>>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        (*self).into_iter()
+    }
+}
+
 /// Unwraps `Some(x)`; `None` becomes absent.
 fn unwrap_option<'v, 'a>(v: &'v SVal<'a>) -> Option<&'v SVal<'a>> {
     match &v.kind {
@@ -277,7 +335,7 @@ impl<'a> Ctx<'a> {
         path: impl Txt,
         allowed: &[&str],
         struct_name: Option<&str>,
-    ) -> Option<Vec<&'v SField<'t>>> {
+    ) -> Option<Known<'v, 't>> {
         let SKind::Struct(name, fields) = &v.kind else {
             let exp = match struct_name {
                 Some(n) => format!("a struct `{n}(...)`"),
@@ -297,7 +355,10 @@ impl<'a> Ctx<'a> {
                 );
             }
         }
-        let mut out: Vec<&SField> = Vec::with_capacity(fields.len());
+        let mut out = Known {
+            fields: [None; MAX_FIELDS],
+            len: 0,
+        };
         for f in fields {
             if !allowed.contains(&f.name) {
                 let mut hint = String::new();
@@ -315,7 +376,7 @@ impl<'a> Ctx<'a> {
                 .hint = Some(hint);
                 continue;
             }
-            if let Some(prev) = out.iter().find(|p| p.name == f.name) {
+            if let Some(prev) = out.into_iter().find(|p| p.name == f.name) {
                 let ps = prev.name_span;
                 self.emit(
                     codes::DUPLICATE_KEY,
@@ -328,7 +389,9 @@ impl<'a> Ctx<'a> {
                 .push((ps, "first given here".into()));
                 continue;
             }
-            out.push(f);
+            // Known fields are distinct and allowed: there are at most `allowed.len()`.
+            out.fields[out.len] = Some(f);
+            out.len += 1;
         }
         Some(out)
     }
@@ -400,13 +463,30 @@ impl<'a> Ctx<'a> {
         what: impl Txt,
         path: impl Txt,
     ) -> Vec<(Name, &'v SVal<'t>)> {
+        let mut out = Vec::with_capacity(map_len(v));
+        self.map_each(v, what, path, |_, k, val| out.push((k, val)));
+        out
+    }
+
+    /// [`Ctx::map`] handing each accepted entry to `f` (in order) instead of collecting them:
+    /// the many small maps of components then need no vector of their own.
+    fn map_each<'v, 't>(
+        &mut self,
+        v: &'v SVal<'t>,
+        what: impl Txt,
+        path: impl Txt,
+        mut f: impl FnMut(&mut Self, Name, &'v SVal<'t>),
+    ) {
         let SKind::Map(items) = &v.kind else {
             self.wrong_type(v, "a map `{...}`", what, path);
-            return Vec::new();
+            return;
         };
-        let mut out: Vec<(Name, &SVal)> = Vec::with_capacity(items.len());
-        // Position in `out` of each key (a linear search per key made large maps quadratic).
-        let mut first: FxHashMap<&str, usize> = FxHashMap::default();
+        // The first span of each key accepted so far: in a small array for small maps (no
+        // hash map to allocate for the many one-entry `params` maps), else hashed (a linear
+        // search per key made large maps quadratic).
+        let mut few: [(&str, Span); LINEAR_MAP] = [("", Span::default()); LINEAR_MAP];
+        let mut n_few = 0;
+        let mut first: FxHashMap<&str, Span> = FxHashMap::default();
         if items.len() > LINEAR_MAP {
             first.reserve(items.len());
         }
@@ -432,10 +512,12 @@ impl<'a> Ctx<'a> {
             let prev = if items.len() > LINEAR_MAP {
                 first.get(key).copied()
             } else {
-                out.iter().position(|(n, _)| n.value == key)
+                few[..n_few]
+                    .iter()
+                    .find(|(n, _)| *n == key)
+                    .map(|&(_, s)| s)
             };
-            if let Some(i) = prev {
-                let ps = out[i].0.span;
+            if let Some(ps) = prev {
                 self.emit(
                     codes::DUPLICATE_KEY,
                     format!("duplicate key `{key}` in {what}"),
@@ -448,11 +530,13 @@ impl<'a> Ctx<'a> {
                 continue;
             }
             if items.len() > LINEAR_MAP {
-                first.insert(key, out.len());
+                first.insert(key, k.span);
+            } else {
+                few[n_few] = (key, k.span);
+                n_few += 1;
             }
-            out.push((Spanned::new(key.to_string(), k.span), val));
+            f(self, Spanned::new(key.to_string(), k.span), val);
         }
-        out
     }
 
     fn check_ident(&mut self, name: &Name, what: &str, path: impl Txt) {
@@ -757,33 +841,43 @@ impl<'a> Ctx<'a> {
                 "type" => ty = self.string(val, "`type`", cname).map(|s| (f.name_span, s)),
                 "file" => file = self.string(val, "`file`", cname).map(|s| (f.name_span, s)),
                 "params" => {
-                    let entries = self.map(val, format_args!("`params` of {what}"), cname);
-                    c.params.reserve_exact(entries.len());
-                    for (k, pv) in entries {
-                        let p = Join(cname, &k.value);
-                        self.check_ident(&k, "parameter", p);
-                        if let Some(value) = self.value(pv, Named("parameter", &k.value), p) {
-                            c.params.push(Binding { name: k, value });
-                        }
-                    }
+                    // Exact capacity (for a well-formed map): the netlist keeps these vectors.
+                    c.params = Vec::with_capacity(map_len(val));
+                    self.map_each(
+                        val,
+                        format_args!("`params` of {what}"),
+                        cname,
+                        |ctx, k, pv| {
+                            let p = Join(cname, &k.value);
+                            ctx.check_ident(&k, "parameter", p);
+                            if let Some(value) = ctx.value(pv, Named("parameter", &k.value), p) {
+                                c.params.push(Binding { name: k, value });
+                            }
+                        },
+                    );
                 }
                 "start" => {
-                    let entries = self.map(val, format_args!("`start` of {what}"), cname);
-                    c.start.reserve_exact(entries.len());
-                    for (k, pv) in entries {
-                        let p = Join(cname, &k.value);
-                        // An identifier is always a valid path: skip building its segments.
-                        if !is_identifier(&k.value) && parse_path(&k.value).is_err() {
-                            self.check_ident(&k, "variable", p);
-                        }
-                        if let Some(value) = self.value(pv, Named("start value of", &k.value), p) {
-                            c.start.push(Binding { name: k, value });
-                        }
-                    }
+                    c.start = Vec::with_capacity(map_len(val));
+                    self.map_each(
+                        val,
+                        format_args!("`start` of {what}"),
+                        cname,
+                        |ctx, k, pv| {
+                            let p = Join(cname, &k.value);
+                            // An identifier is always a valid path: skip building its segments.
+                            if !is_identifier(&k.value) && parse_path(&k.value).is_err() {
+                                ctx.check_ident(&k, "variable", p);
+                            }
+                            if let Some(value) = ctx.value(pv, Named("start value of", &k.value), p)
+                            {
+                                c.start.push(Binding { name: k, value });
+                            }
+                        },
+                    );
                 }
                 "fixed" => {
                     let items = self.list(val, format_args!("`fixed` of {what}"), cname);
-                    c.fixed.reserve_exact(items.len());
+                    c.fixed = Vec::with_capacity(items.len());
                     for fv in items {
                         if let Some(s) = self.string(fv, "a variable name", cname) {
                             c.fixed.push(s);
@@ -791,12 +885,17 @@ impl<'a> Ctx<'a> {
                     }
                 }
                 "state_select" => {
-                    for (k, sv) in self.map(val, format_args!("`state_select` of {what}"), cname) {
-                        let p = Join(cname, &k.value);
-                        if let Some(ss) = self.state_select(sv, p) {
-                            c.state_select.push((k, ss));
-                        }
-                    }
+                    self.map_each(
+                        val,
+                        format_args!("`state_select` of {what}"),
+                        cname,
+                        |ctx, k, sv| {
+                            let p = Join(cname, &k.value);
+                            if let Some(ss) = ctx.state_select(sv, p) {
+                                c.state_select.push((k, ss));
+                            }
+                        },
+                    );
                 }
                 "doc" => c.doc = self.doc(val, cname),
                 _ => {}
