@@ -8,7 +8,7 @@
 
 use rustc_hash::FxHashMap;
 use t2t_domain::{EqOrigin, StateSelect};
-use t2t_expr::{ExprId, SymId};
+use t2t_expr::{Arena, ExprId, Node, SymId};
 use t2t_structure as st;
 
 use crate::error::{Anchor, CompileError, EqRef};
@@ -180,6 +180,65 @@ fn sort_dedup_from(v: &mut Vec<st::VarId>, start: usize) {
     v.truncate(w);
 }
 
+/// Node visits after which [`symbols_into`] hands an expression to [`Arena::symbols`].
+const WALK_BUDGET: usize = 256;
+
+/// Appends the distinct symbols of `e` to `out`, ascending: exactly what [`Arena::symbols`]
+/// appends. The structural passes ask this for every equation, and equations are small trees:
+/// a walk without visit marks (a shared subexpression is walked once per use) costs a fraction
+/// of the arena's marked traversal, which locks its scratch pool and stamps every node. An
+/// expression with enough sharing to exceed [`WALK_BUDGET`] visits goes to the arena instead,
+/// so the cost stays linear in the size of the DAG.
+pub(crate) fn symbols_into(
+    arena: &Arena,
+    e: ExprId,
+    out: &mut Vec<SymId>,
+    stack: &mut Vec<ExprId>,
+) {
+    let start = out.len();
+    stack.clear();
+    stack.push(e);
+    let mut visits = 0usize;
+    while let Some(x) = stack.pop() {
+        visits += 1;
+        if visits > WALK_BUDGET {
+            out.truncate(start);
+            arena.symbols(e, out);
+            return;
+        }
+        match arena.node(x) {
+            Node::Const(_) | Node::Time => {}
+            Node::Sym(s) => out.push(s),
+            Node::Unary(_, a) => stack.push(a),
+            Node::Binary(_, a, b) | Node::Rel { a, b, .. } => {
+                stack.push(a);
+                stack.push(b);
+            }
+            Node::If(c, a, b) => {
+                stack.push(c);
+                stack.push(a);
+                stack.push(b);
+            }
+            Node::Call { .. } => stack.extend_from_slice(arena.call_args(x)),
+        }
+    }
+    let tail = &mut out[start..];
+    tail.sort_unstable();
+    let mut w = 0;
+    for k in 0..tail.len() {
+        if w == 0 || tail[w - 1] != tail[k] {
+            tail[w] = tail[k];
+            w += 1;
+        }
+    }
+    out.truncate(start + w);
+}
+
+/// A length as a `u32` CSR offset.
+fn csr_offset(len: usize) -> Result<u32, CompileError> {
+    u32::try_from(len).map_err(|_| CompileError::Internal(format!("{len} symbol entries")))
+}
+
 fn serr(e: st::StructureError) -> CompileError {
     CompileError::Internal(format!("structural analysis: {e}"))
 }
@@ -219,24 +278,28 @@ pub fn analyze_with_incidence(
     // Symbols of each equation, computed once: the index-1 incidence below reuses them for
     // every row that index reduction left as written.
     let mut eq_syms: Vec<SymId> = Vec::new();
-    let mut eq_ptr: Vec<usize> = Vec::with_capacity(equations.len() + 1);
+    let mut eq_ptr: Vec<u32> = Vec::with_capacity(equations.len() + 1);
     eq_ptr.push(0);
+    let mut stack = Vec::new();
     for (r, _) in &equations {
-        m.arena.symbols(*r, &mut eq_syms);
-        eq_ptr.push(eq_syms.len());
+        symbols_into(&m.arena, *r, &mut eq_syms, &mut stack);
+        eq_ptr.push(csr_offset(eq_syms.len())?);
     }
-    // Variable lists per equation, flat (`list_ptr[e]..list_ptr[e + 1]`).
+    let syms_of = |e: usize| &eq_syms[eq_ptr[e] as usize..eq_ptr[e + 1] as usize];
+    // Variable lists per equation, flat (CSR). Offsets are `u32` (as `st::Incidence` stores
+    // them): `Incidence::from_csr` rejects more than `st::MAX_IDS` entries, and no offset
+    // exceeds the final length, so the casts below never wrap for an accepted incidence.
     let mut list_vars: Vec<st::VarId> = Vec::with_capacity(eq_syms.len());
-    let mut list_ptr: Vec<usize> = Vec::with_capacity(equations.len() + 1);
+    let mut list_ptr: Vec<u32> = Vec::with_capacity(equations.len() + 1);
     list_ptr.push(0);
     for e in 0..equations.len() {
-        for &s in &eq_syms[eq_ptr[e]..eq_ptr[e + 1]] {
+        for &s in syms_of(e) {
             if matches!(m.sym(s).role, Role::Parameter { .. }) {
                 continue;
             }
             list_vars.push(st::VarId(var_index(&mut var_of, &mut var_sym, s)));
         }
-        list_ptr.push(list_vars.len());
+        list_ptr.push(list_vars.len() as u32);
     }
     let der_of: Vec<Option<st::VarId>> = var_sym
         .iter()
@@ -247,9 +310,8 @@ pub fn analyze_with_incidence(
                 .map(st::VarId)
         })
         .collect();
-    let list = |e: usize| &list_vars[list_ptr[e]..list_ptr[e + 1]];
-    let inc =
-        st::Incidence::from_lists(var_sym.len(), (0..equations.len()).map(list)).map_err(serr)?;
+    let n_entries = list_vars.len();
+    let inc = st::Incidence::from_csr(var_sym.len(), list_ptr, list_vars).map_err(serr)?;
 
     // Balance: equations against unknowns with derivatives identified with their base variable.
     let n_eq = equations.len();
@@ -280,20 +342,16 @@ pub fn analyze_with_incidence(
     }
     let n_merged = n_merged as usize;
     let merged_of = |v: st::VarId| st::VarId(base_index[base_of[v.idx()] as usize]);
-    let mut merged_vars: Vec<st::VarId> = Vec::with_capacity(list_vars.len());
-    let mut merged_ptr: Vec<usize> = Vec::with_capacity(n_eq + 1);
+    let mut merged_vars: Vec<st::VarId> = Vec::with_capacity(n_entries);
+    let mut merged_ptr: Vec<u32> = Vec::with_capacity(n_eq + 1);
     merged_ptr.push(0);
     for e in 0..n_eq {
         let start = merged_vars.len();
-        merged_vars.extend(list(e).iter().map(|&x| merged_of(x)));
+        merged_vars.extend(inc.vars(st::EqId(e as u32)).iter().map(|&x| merged_of(x)));
         sort_dedup_from(&mut merged_vars, start);
-        merged_ptr.push(merged_vars.len());
+        merged_ptr.push(merged_vars.len() as u32);
     }
-    let merged = st::Incidence::from_lists(
-        n_merged,
-        (0..n_eq).map(|e| &merged_vars[merged_ptr[e]..merged_ptr[e + 1]]),
-    )
-    .map_err(serr)?;
+    let merged = st::Incidence::from_csr(n_merged, merged_ptr, merged_vars).map_err(serr)?;
     let mm = st::maximum_matching(&merged, &st::MatchOptions::default()).map_err(serr)?;
     if !mm.is_perfect() || n_eq != n_merged {
         let mut rep_var: Vec<SymId> = vec![SymId(0); n_merged];
@@ -333,7 +391,7 @@ pub fn analyze_with_incidence(
     // Pantelides with real symbolic differentiation.
     let mut residuals: Vec<ExprId> = equations.iter().map(|e| e.0).collect();
     let mut diff_error: Option<CompileError> = None;
-    let pant = st::pantelides_with(&inc, &der_of, &st::PantelidesOptions::default(), |req| {
+    let pant = st::pantelides_with_owned(inc, &der_of, &st::PantelidesOptions::default(), |req| {
         // New variables: derivatives of existing ones.
         // Variables Pantelides created since the last call: map each to its base through the
         // inverse of the derivative table (one pass, not a search per new variable).
@@ -365,7 +423,7 @@ pub fn analyze_with_incidence(
         let zero = m.arena.zero();
         let mut der_map: FxHashMap<SymId, ExprId> = FxHashMap::default();
         let mut syms = Vec::new();
-        m.arena.symbols(r, &mut syms);
+        symbols_into(&m.arena, r, &mut syms, &mut stack);
         for s in syms {
             let d = match m.sym(s).role {
                 Role::Parameter { .. } => zero,
@@ -397,7 +455,7 @@ pub fn analyze_with_incidence(
         residuals[req.new_eq.idx()] = dr;
         let mut out = Vec::new();
         let mut syms = Vec::new();
-        m.arena.symbols(dr, &mut syms);
+        symbols_into(&m.arena, dr, &mut syms, &mut stack);
         for s in syms {
             if let Some(v) = var_lookup(&var_of, s).map(st::VarId) {
                 if req.structural.contains(&v) {
@@ -533,17 +591,17 @@ pub fn analyze_with_incidence(
             n
         )));
     }
-    let mut l1_vars: Vec<st::VarId> = Vec::with_capacity(list_vars.len());
-    let mut l1_ptr: Vec<usize> = Vec::with_capacity(rows.len() + 1);
+    let mut l1_vars: Vec<st::VarId> = Vec::with_capacity(n_entries);
+    let mut l1_ptr: Vec<u32> = Vec::with_capacity(rows.len() + 1);
     l1_ptr.push(0);
     let mut buf = Vec::new();
     for (e, row) in rows.iter().enumerate() {
         // Rows as written keep the symbols found above; only derivatives and link rows are new.
         let syms: &[SymId] = if e < n_eq && row.residual == equations[e].0 {
-            &eq_syms[eq_ptr[e]..eq_ptr[e + 1]]
+            syms_of(e)
         } else {
             buf.clear();
-            m.arena.symbols(row.residual, &mut buf);
+            symbols_into(&m.arena, row.residual, &mut buf, &mut stack);
             &buf
         };
         let start = l1_vars.len();
@@ -555,13 +613,9 @@ pub fn analyze_with_incidence(
             }
         }
         sort_dedup_from(&mut l1_vars, start);
-        l1_ptr.push(l1_vars.len());
+        l1_ptr.push(l1_vars.len() as u32);
     }
-    let inc1 = st::Incidence::from_lists(
-        n,
-        (0..rows.len()).map(|e| &l1_vars[l1_ptr[e]..l1_ptr[e + 1]]),
-    )
-    .map_err(serr)?;
+    let inc1 = st::Incidence::from_csr(n, l1_ptr, l1_vars).map_err(serr)?;
     let m1 = st::maximum_matching(&inc1, &st::MatchOptions::default()).map_err(serr)?;
     if !m1.is_perfect() {
         let off = st::smallest_offending_subset(&inc1, &m1, None).map_err(serr)?;

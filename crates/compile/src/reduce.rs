@@ -14,7 +14,7 @@
 use t2t_expr::{Binary, ExprId, Node, SymId};
 use t2t_structure as st;
 
-use crate::analyze::{Access, Dae};
+use crate::analyze::{symbols_into, Access, Dae};
 use crate::flat::FlatModel;
 
 /// What [`reduce`] eliminated: variable and its expression over the remaining unknowns, in
@@ -58,10 +58,27 @@ impl SymMap {
     }
 }
 
+/// Buffers for the symbol queries of [`solve_linear`] and tearing, reused across equations.
+#[derive(Default)]
+struct Bufs {
+    used: Vec<SymId>,
+    stack: Vec<ExprId>,
+}
+
+impl Bufs {
+    /// The distinct symbols of `e`, ascending (valid until the next call).
+    fn symbols(&mut self, m: &FlatModel, e: ExprId) -> &[SymId] {
+        self.used.clear();
+        symbols_into(&m.arena, e, &mut self.used, &mut self.stack);
+        &self.used
+    }
+}
+
 /// Solves `residual = 0` for `s` if it is linear in `s` with a coefficient free of `unknown`
 /// symbols; returns the expression.
 fn solve_linear(
     m: &mut FlatModel,
+    bufs: &mut Bufs,
     residual: ExprId,
     s: SymId,
     unknown: &dyn Fn(SymId) -> bool,
@@ -76,9 +93,7 @@ fn solve_linear(
             _ => None,
         };
         if let Some(e) = e {
-            let mut used = Vec::new();
-            m.arena.symbols(e, &mut used);
-            if !used.contains(&s) {
+            if !bufs.symbols(m, e).contains(&s) {
                 return Some(e);
             }
         }
@@ -88,12 +103,8 @@ fn solve_linear(
         return None;
     }
     // A constant coefficient (the common case) has no symbols to check.
-    if m.arena.as_const(d).is_none() {
-        let mut used = Vec::new();
-        m.arena.symbols(d, &mut used);
-        if used.iter().any(|&u| unknown(u)) {
-            return None;
-        }
+    if m.arena.as_const(d).is_none() && bufs.symbols(m, d).iter().any(|&u| unknown(u)) {
+        return None;
     }
     let zero = m.arena.zero();
     let rest = m.arena.substitute(residual, |x| (x == s).then_some(zero));
@@ -124,6 +135,7 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
     let mut keep_col = vec![true; n];
     // Solved expressions and the unknowns, dense by symbol index.
     let mut map = SymMap::new(m.syms.len());
+    let mut bufs = Bufs::default();
     let mut solved = Vec::new();
     let mut unknown_sym = vec![false; m.syms.len()];
     for s in dae.access.keys() {
@@ -162,7 +174,7 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
             }
             let s = dae.columns[c];
             let is_unknown = |u: SymId| is_unknown_sym(u) && !map.contains(u);
-            if let Some(e) = solve_linear(m, residual[r], s, &is_unknown) {
+            if let Some(e) = solve_linear(m, &mut bufs, residual[r], s, &is_unknown) {
                 map.insert(s, e);
                 solved.push((s, e));
                 keep_row[r] = false;
@@ -175,8 +187,7 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
         let mut lists = Vec::with_capacity(rows.len());
         for &r in rows {
             let res = residual[r as usize];
-            let mut used = Vec::new();
-            m.arena.symbols(res, &mut used);
+            let used = bufs.symbols(m, res).to_vec();
             let mut l = Vec::new();
             for (j, &sym) in syms.iter().enumerate() {
                 if !used.contains(&sym) {
@@ -184,10 +195,11 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
                 }
                 let solvable = eliminable(cols[j] as usize, m)
                     && m.arena.diff(res, sym).is_ok_and(|d| {
-                        let mut du = Vec::new();
-                        m.arena.symbols(d, &mut du);
                         m.arena.as_const(d) != Some(0.0)
-                            && !du.iter().any(|&u| is_unknown_sym(u) && !map.contains(u))
+                            && !bufs
+                                .symbols(m, d)
+                                .iter()
+                                .any(|&u| is_unknown_sym(u) && !map.contains(u))
                     });
                 l.push((st::VarId(j as u32), solvable));
             }
@@ -206,7 +218,7 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
             let s = dae.columns[c];
             let res = substitute(m, residual[r], &map);
             let is_unknown = |u: SymId| is_unknown_sym(u) && !map.contains(u) && u != s;
-            if let Some(expr) = solve_linear(m, res, s, &|u| is_unknown(u)) {
+            if let Some(expr) = solve_linear(m, &mut bufs, res, s, &|u| is_unknown(u)) {
                 map.insert(s, expr);
                 solved.push((s, expr));
                 keep_row[r] = false;

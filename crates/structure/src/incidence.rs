@@ -143,6 +143,92 @@ impl Incidence {
         Ok(b.finish())
     }
 
+    /// Build from CSR arrays, taking ownership of them: row `e` is
+    /// `vars[offsets[e]..offsets[e + 1]]` (entries not solvable). The result equals
+    /// [`Incidence::from_lists`] on those rows (duplicates within a row merged, first occurrence
+    /// kept) without copying the entries into a second buffer. `O(entries)`; rows given strictly
+    /// ascending (the usual case) are checked for duplicates without a per-variable table.
+    pub fn from_csr(n_vars: usize, mut offsets: Vec<u32>, mut vars: Vec<VarId>) -> Result<Self> {
+        if n_vars > MAX_IDS {
+            return Err(StructureError::TooLarge {
+                what: "n_vars",
+                got: n_vars,
+                max: MAX_IDS,
+            });
+        }
+        if vars.len() > MAX_IDS {
+            return Err(StructureError::TooLarge {
+                what: "entries",
+                got: vars.len(),
+                max: MAX_IDS,
+            });
+        }
+        if offsets.first() != Some(&0) || offsets.last().map(|&o| o as usize) != Some(vars.len()) {
+            return Err(StructureError::LengthMismatch {
+                what: "offsets (last entry)",
+                expected: vars.len(),
+                got: offsets.last().map_or(0, |&o| o as usize),
+            });
+        }
+        let n_eqs = offsets.len() - 1;
+        if n_eqs > MAX_IDS {
+            return Err(StructureError::TooLarge {
+                what: "n_eqs",
+                got: n_eqs,
+                max: MAX_IDS,
+            });
+        }
+        // Entries are compacted in place (`w` trails the read position) once a row had
+        // duplicates. A strictly ascending row has none and is only moved; any other row is
+        // deduplicated with `stamp[v] == e + 1` marking `v` as seen in row `e` (the table is
+        // allocated for the first such row only).
+        let mut stamp: Vec<u32> = Vec::new();
+        let mut w = 0usize;
+        let mut lo = 0usize;
+        for e in 0..n_eqs {
+            let hi = offsets[e + 1] as usize;
+            if hi < lo {
+                return Err(StructureError::LengthMismatch {
+                    what: "offsets (descending)",
+                    expected: lo,
+                    got: hi,
+                });
+            }
+            let row = &vars[lo..hi];
+            if let Some(&var) = row.iter().find(|v| v.idx() >= n_vars) {
+                return Err(StructureError::VarOutOfRange { var, n_vars });
+            }
+            if row.windows(2).all(|p| p[0] < p[1]) {
+                if w != lo {
+                    vars.copy_within(lo..hi, w);
+                }
+                w += hi - lo;
+            } else {
+                if stamp.is_empty() {
+                    stamp = vec![0; n_vars];
+                }
+                let mark = e as u32 + 1;
+                for k in lo..hi {
+                    let v = vars[k];
+                    if stamp[v.idx()] != mark {
+                        stamp[v.idx()] = mark;
+                        vars[w] = v;
+                        w += 1;
+                    }
+                }
+            }
+            lo = hi;
+            offsets[e + 1] = w as u32;
+        }
+        vars.truncate(w);
+        Ok(Self {
+            n_vars,
+            offsets,
+            vars,
+            solvable: None,
+        })
+    }
+
     /// Build from one `(variable, solvable)` list per equation. `O(entries)`.
     pub fn from_flagged_lists<L: AsRef<[(VarId, bool)]>>(
         n_vars: usize,
@@ -430,6 +516,36 @@ mod tests {
         assert_eq!(inc.n_entries(), 1);
         assert!(inc.check_eq(EqId(1)).is_err());
         assert!(inc.check_var(VarId(2)).is_err());
+    }
+
+    #[test]
+    fn from_csr_matches_from_lists() {
+        let rows: [&[u32]; 5] = [&[0, 2, 3], &[3, 1, 3, 0, 1], &[], &[2], &[1, 1]];
+        let lists = Incidence::from_u32_lists(4, &rows).unwrap();
+        let mut offsets = vec![0u32];
+        let mut vars = Vec::new();
+        for r in rows {
+            vars.extend(r.iter().map(|&v| VarId(v)));
+            offsets.push(vars.len() as u32);
+        }
+        let csr = Incidence::from_csr(4, offsets.clone(), vars.clone()).unwrap();
+        assert_eq!(csr, lists);
+        assert_eq!(csr.vars(EqId(1)), &[VarId(3), VarId(1), VarId(0)]);
+        assert!(matches!(
+            Incidence::from_csr(3, offsets.clone(), vars.clone()),
+            Err(StructureError::VarOutOfRange { .. })
+        ));
+        let mut short = offsets.clone();
+        short.pop();
+        assert!(Incidence::from_csr(4, short, vars.clone()).is_err());
+        let mut desc = offsets;
+        desc[2] = 1;
+        assert!(Incidence::from_csr(4, desc, vars).is_err());
+        assert!(Incidence::from_csr(4, vec![], vec![]).is_err());
+        assert_eq!(
+            Incidence::from_csr(4, vec![0], vec![]).unwrap(),
+            Incidence::from_u32_lists(4, &[]).unwrap()
+        );
     }
 
     #[test]

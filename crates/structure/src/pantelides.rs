@@ -1,8 +1,10 @@
 //! Pantelides index reduction, structural part (Pantelides 1988).
 
+use std::borrow::Cow;
+
 use crate::error::{Result, StructureError};
 use crate::ids::MAX_IDS;
-use crate::{maximum_matching, EqId, Incidence, IncidenceBuilder, MatchOptions, Matching, VarId};
+use crate::{maximum_matching, EqId, Incidence, MatchOptions, Matching, VarId};
 
 /// What a differentiation callback is told about the equation being differentiated.
 #[derive(Clone, Copy, Debug)]
@@ -222,7 +224,23 @@ pub fn pantelides_with<F>(
 where
     F: FnMut(&DiffRequest<'_>) -> Vec<VarId>,
 {
-    run(inc, der_of, opts, |r| {
+    run(Cow::Borrowed(inc), der_of, opts, |r| {
+        diff(r).into_iter().map(|v| (v, None)).collect()
+    })
+}
+
+/// [`pantelides_with`] taking the incidence by value: the result's incidence grows from it in
+/// place instead of from a copy (for callers that have no further use for it). Same result.
+pub fn pantelides_with_owned<F>(
+    inc: Incidence,
+    der_of: &[Option<VarId>],
+    opts: &PantelidesOptions,
+    mut diff: F,
+) -> Result<PantelidesResult>
+where
+    F: FnMut(&DiffRequest<'_>) -> Vec<VarId>,
+{
+    run(Cow::Owned(inc), der_of, opts, |r| {
         diff(r).into_iter().map(|v| (v, None)).collect()
     })
 }
@@ -239,13 +257,13 @@ pub fn pantelides_with_flags<F>(
 where
     F: FnMut(&DiffRequest<'_>) -> Vec<(VarId, bool)>,
 {
-    run(inc, der_of, opts, |r| {
+    run(Cow::Borrowed(inc), der_of, opts, |r| {
         diff(r).into_iter().map(|(v, s)| (v, Some(s))).collect()
     })
 }
 
 fn run<F>(
-    inc: &Incidence,
+    inc: Cow<'_, Incidence>,
     der_of: &[Option<VarId>],
     opts: &PantelidesOptions,
     mut diff: F,
@@ -258,19 +276,25 @@ where
     let mut anti_der = check_der_chains(n_vars0, der_of)?;
     let mut der_of = der_of.to_vec();
 
-    structural_precheck(inc, &der_of, &anti_der)?;
-
     // Initial maximum matching on highest-derivative variables.
     let allowed: Vec<bool> = der_of.iter().map(|d| d.is_none()).collect();
     let mut m = maximum_matching(
-        inc,
+        &inc,
         &MatchOptions {
             allowed_vars: Some(&allowed),
             ..Default::default()
         },
     )?;
+    drop(allowed);
+    // Every derivative chain has exactly one highest derivative, so a matching that already
+    // covers every equation maps injectively onto the chains: the pre-check's collapsed system
+    // then has a covering matching too and cannot fail. Only otherwise (index reduction ahead)
+    // is it run, before any differentiation, as before.
+    if !m.covers_all_eqs() {
+        structural_precheck(&inc, &der_of, &anti_der)?;
+    }
 
-    let mut inc = inc.clone();
+    let mut inc = inc.into_owned();
     let mut eq_der: Vec<Option<EqId>> = vec![None; n_eqs0];
     let mut eq_anti: Vec<Option<EqId>> = vec![None; n_eqs0];
     let mut eq_root: Vec<EqId> = (0..n_eqs0).map(EqId::from_idx).collect();
@@ -539,14 +563,15 @@ fn structural_precheck(
             }
         }
     }
-    let mut b = IncidenceBuilder::new(n)?;
-    let mut row = Vec::new();
+    let mut offsets = Vec::with_capacity(inc.n_eqs() + 1);
+    offsets.push(0u32);
+    let mut vars = Vec::with_capacity(inc.n_entries());
     for e in inc.eqs() {
-        row.clear();
-        row.extend(inc.vars(e).iter().map(|v| base[v.idx()]));
-        b.push_eq(&row)?;
+        vars.extend(inc.vars(e).iter().map(|v| base[v.idx()]));
+        offsets.push(vars.len() as u32);
     }
-    let collapsed = b.finish();
+    // Rows of `inc` have at most `MAX_IDS` entries in all, so the offsets fit.
+    let collapsed = Incidence::from_csr(n, offsets, vars)?;
     let m = maximum_matching(&collapsed, &MatchOptions::default())?;
     if let Some(&e) = m.unmatched_eqs().first() {
         let o = crate::over_determined_subset(&collapsed, &m, None, e)?;
