@@ -774,67 +774,42 @@ impl Flattener {
             ..
         } = other;
         debug_assert!(o.connections.is_empty() && o.connection_aliases.is_empty());
-        let FlatModel {
-            arena: o_arena,
-            syms: o_syms,
-            names: o_names,
-            equations: o_equations,
-            initial_equations: o_initial,
-            ports: o_ports,
-            instances: o_instances,
-            der_attrs: o_der_attrs,
-            ..
-        } = o;
-        let FlatModel {
-            arena,
-            syms,
-            names,
-            equations,
-            initial_equations,
-            ports,
-            instances,
-            der_attrs,
-            ..
-        } = &mut self.model;
-        let base = syms.len() as u32;
-        let sym = move |s: SymId| SymId(base + s.0);
-        // The expressions on this thread; symbols, names and ports (which need only the symbol
-        // offset) meanwhile on another: copying them is a third of the work.
-        let map = std::thread::scope(|scope| {
-            scope.spawn(move || {
-                syms.extend(o_syms.into_iter().map(|s| SymInfo {
-                    role: match s.role {
-                        Role::Derivative { of } => Role::Derivative { of: sym(of) },
-                        r => r,
-                    },
-                    attrs: s.attrs,
-                    der: s.der.map(sym),
-                }));
-                names.append(&o_names);
-                ports.extend(o_ports.into_iter().map(|mut p| {
-                    for v in &mut p.vars {
-                        *v = sym(*v);
-                    }
-                    for v in p.in_stream.iter_mut().flatten() {
-                        *v = sym(*v);
-                    }
-                    p
-                }));
-                instances.extend(o_instances);
-            });
-            arena.absorb(&o_arena, &mut |s| sym(s))
-        });
+        let m = &mut self.model;
+        let base = m.syms.len() as u32;
+        let sym = |s: SymId| SymId(base + s.0);
+        let map = m.arena.absorb(&o.arena, &mut |s| sym(s));
         let expr = |e: ExprId| map[e.index()];
-        equations.extend(o_equations.into_iter().map(|e| FlatEquation {
-            residual: expr(e.residual),
-            origin: e.origin,
+        m.syms.extend(o.syms.into_iter().map(|s| SymInfo {
+            role: match s.role {
+                Role::Derivative { of } => Role::Derivative { of: sym(of) },
+                r => r,
+            },
+            attrs: s.attrs,
+            der: s.der.map(sym),
         }));
-        initial_equations.extend(o_initial.into_iter().map(|e| FlatEquation {
-            residual: expr(e.residual),
-            origin: e.origin,
+        m.names.append(&o.names);
+        m.equations
+            .extend(o.equations.into_iter().map(|e| FlatEquation {
+                residual: expr(e.residual),
+                origin: e.origin,
+            }));
+        m.initial_equations
+            .extend(o.initial_equations.into_iter().map(|e| FlatEquation {
+                residual: expr(e.residual),
+                origin: e.origin,
+            }));
+        m.ports.extend(o.ports.into_iter().map(|mut p| {
+            for v in &mut p.vars {
+                *v = sym(*v);
+            }
+            for v in p.in_stream.iter_mut().flatten() {
+                *v = sym(*v);
+            }
+            p
         }));
-        for (k, a) in o_der_attrs {
-            der_attrs.entry(k).or_insert(a);
+        m.instances.extend(o.instances);
+        for (k, a) in o.der_attrs {
+            m.der_attrs.entry(k).or_insert(a);
         }
         for (i, e) in o_sym_exprs.0.iter().enumerate() {
             if let Some(e) = e {
