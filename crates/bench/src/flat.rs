@@ -26,10 +26,6 @@ pub struct FlatArgs {
     /// Time instantiation instead of dumping the flat model.
     #[arg(long)]
     pub time: bool,
-    /// Build a file's components on two threads from this many components on (the default is
-    /// `t2t_compile::Threads::default()`; the flat model must not depend on it).
-    #[arg(long)]
-    pub split_at: Option<usize>,
 }
 
 /// Runs the `flat` subcommand.
@@ -38,11 +34,6 @@ pub struct FlatArgs {
 /// An unknown generated model or a size that is not a number.
 pub fn run(args: &FlatArgs) -> Result<(), String> {
     let reg = t2t_library::standard_registry();
-    let threads = args
-        .split_at
-        .map_or_else(t2t_compile::Threads::default, |split_at| {
-            t2t_compile::Threads { split_at }
-        });
     for a in &args.models {
         let (net, diags) = match a.split_once(':') {
             Some((model, n)) if !a.ends_with(".ron") => {
@@ -60,7 +51,7 @@ pub fn run(args: &FlatArgs) -> Result<(), String> {
         };
         if args.time {
             let (c0, t0) = (cpu_s(), Instant::now());
-            let (flat, _, _, _) = t2t_compile::instantiate_threads(&net, &reg, &[], &[], threads);
+            let (flat, _, _, _) = t2t_compile::instantiate(&net, &reg, &[]);
             let wall = t0.elapsed().as_secs_f64();
             let cpu = cpu_s() - c0;
             match flat {
@@ -75,21 +66,16 @@ pub fn run(args: &FlatArgs) -> Result<(), String> {
                 None => println!("FLAT {a} instantiate failed"),
             }
         } else {
-            print!("{}", dump(a, &net, &reg, threads));
+            print!("{}", dump(a, &net, &reg));
         }
     }
     Ok(())
 }
 
 /// The flat model of `net` (and the compile errors, if any) as text.
-fn dump(
-    name: &str,
-    net: &t2t_netlist::Netlist,
-    reg: &t2t_domain::Registry,
-    threads: t2t_compile::Threads,
-) -> String {
+fn dump(name: &str, net: &t2t_netlist::Netlist, reg: &t2t_domain::Registry) -> String {
     let mut out = String::new();
-    let (flat, diags, index, info) = t2t_compile::instantiate_threads(net, reg, &[], &[], threads);
+    let (flat, diags, index, info) = t2t_compile::instantiate(net, reg, &[]);
     let _ = writeln!(out, "=== {name}");
     for d in &diags {
         let _ = writeln!(out, "diag {}", d.render(&net.sources));
@@ -159,7 +145,7 @@ mod tests {
             let dumps: Vec<String> = (0..2)
                 .map(|_| {
                     let (net, _) = t2t_netlist::load_str("m.ron", &text);
-                    dump(model, &net.unwrap(), &reg, t2t_compile::Threads::default())
+                    dump(model, &net.unwrap(), &reg)
                 })
                 .collect();
             assert_eq!(dumps[0], dumps[1], "{model}");
@@ -173,58 +159,5 @@ mod tests {
                     > n
             );
         }
-    }
-
-    /// Building the second half of a file's components on a second thread gives the flat model
-    /// of building all on one: the same symbols, expressions (node ids), equations, ports,
-    /// diagnostics (in order) and compile result, for generated models and every shipped and
-    /// broken netlist.
-    #[test]
-    fn two_threads_build_the_flat_model_of_one() {
-        let reg = t2t_library::standard_registry();
-        let one = t2t_compile::Threads {
-            split_at: usize::MAX,
-        };
-        let two = t2t_compile::Threads { split_at: 2 };
-        let mut nets = Vec::new();
-        for (model, n) in [
-            ("gas_chain", 40),
-            ("thermal_grid", 30),
-            ("thermal_chain", 25),
-        ] {
-            let text = generate(model, n).unwrap();
-            nets.push((model.to_string(), t2t_netlist::load_str("m.ron", &text).0));
-        }
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let mut files = Vec::new();
-        for dir in [
-            "models/examples",
-            "models/tests/ok",
-            "models/tests/err",
-            "models/aircraft",
-        ] {
-            if let Ok(rd) = std::fs::read_dir(root.join(dir)) {
-                files.extend(rd.flatten().map(|e| e.path()));
-            }
-        }
-        files.sort();
-        for f in files
-            .iter()
-            .filter(|f| f.extension().is_some_and(|e| e == "ron"))
-        {
-            nets.push((f.display().to_string(), t2t_netlist::load(f).0));
-        }
-        let mut compared = 0;
-        for (name, net) in &nets {
-            let Some(net) = net else { continue };
-            let a = dump(name, net, &reg, one);
-            let b = dump(name, net, &reg, two);
-            assert!(
-                a == b,
-                "{name}: the flat models differ\n--- one thread\n{a}\n--- two\n{b}"
-            );
-            compared += 1;
-        }
-        assert!(compared > 20, "only {compared} models compared");
     }
 }

@@ -97,14 +97,6 @@ impl SymNames {
         self.ends.push(end);
     }
 
-    /// Appends every name of `other`, in order.
-    fn append(&mut self, other: &SymNames) {
-        let base = u32::try_from(self.text.len()).expect("symbol names beyond 4 GiB");
-        self.text.push_str(&other.text);
-        u32::try_from(self.text.len()).expect("symbol names beyond 4 GiB");
-        self.ends.extend(other.ends.iter().map(|&e| base + e));
-    }
-
     /// Room for `names` more names of about `bytes_each` bytes.
     fn reserve(&mut self, names: usize, bytes_each: usize) {
         self.ends.reserve(names);
@@ -757,65 +749,6 @@ impl Flattener {
         };
         let mut b = Builder::new(&mut sink, path, decl, params, overrides);
         component.build(&mut b)
-    }
-
-    /// Appends the instances `other` built, as if they had been added here after this
-    /// flattener's own: their symbols, names, ports, equations and expressions (through
-    /// [`Arena::absorb`]) get the ids building them here would have given, so the flat model is
-    /// the same as that of one flattener adding every instance in order. Two threads can so
-    /// build the two halves of a large model.
-    ///
-    /// `other` must hold instances only, built from an empty flattener: no connections, and no
-    /// symbol shared with this one (an instance only ever refers to its own symbols).
-    pub(crate) fn absorb(&mut self, other: Flattener) {
-        let Flattener {
-            model: o,
-            sym_exprs: o_sym_exprs,
-            ..
-        } = other;
-        debug_assert!(o.connections.is_empty() && o.connection_aliases.is_empty());
-        let m = &mut self.model;
-        let base = m.syms.len() as u32;
-        let sym = |s: SymId| SymId(base + s.0);
-        let map = m.arena.absorb(&o.arena, &mut |s| sym(s));
-        let expr = |e: ExprId| map[e.index()];
-        m.syms.extend(o.syms.into_iter().map(|s| SymInfo {
-            role: match s.role {
-                Role::Derivative { of } => Role::Derivative { of: sym(of) },
-                r => r,
-            },
-            attrs: s.attrs,
-            der: s.der.map(sym),
-        }));
-        m.names.append(&o.names);
-        m.equations
-            .extend(o.equations.into_iter().map(|e| FlatEquation {
-                residual: expr(e.residual),
-                origin: e.origin,
-            }));
-        m.initial_equations
-            .extend(o.initial_equations.into_iter().map(|e| FlatEquation {
-                residual: expr(e.residual),
-                origin: e.origin,
-            }));
-        m.ports.extend(o.ports.into_iter().map(|mut p| {
-            for v in &mut p.vars {
-                *v = sym(*v);
-            }
-            for v in p.in_stream.iter_mut().flatten() {
-                *v = sym(*v);
-            }
-            p
-        }));
-        m.instances.extend(o.instances);
-        for (k, a) in o.der_attrs {
-            m.der_attrs.entry(k).or_insert(a);
-        }
-        for (i, e) in o_sym_exprs.0.iter().enumerate() {
-            if let Some(e) = e {
-                self.sym_exprs.set(sym(SymId(i as u32)), expr(*e));
-            }
-        }
     }
 
     /// Records a connection set (two or more port paths).

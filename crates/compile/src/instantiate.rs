@@ -173,39 +173,6 @@ impl SpanIndex {
         self.by_path.take();
     }
 
-    /// Appends the components and parameter spans of `other`, an index of the components built
-    /// after this index's own (on another thread); `type_ids` maps `other`'s user-type equation
-    /// lists (by id, ascending) to this index's. Parameter names get the ids recording them
-    /// here in order would have given.
-    fn absorb(&mut self, other: SpanIndex, type_ids: &[u32]) {
-        let names: Vec<u32> = other
-            .param_names
-            .iter()
-            .map(|n| match self.param_ids.get(n) {
-                Some(&id) => id,
-                None => {
-                    let id = self.param_names.len() as u32;
-                    self.param_names.push(n.clone());
-                    self.param_ids.insert(n.clone(), id);
-                    id
-                }
-            })
-            .collect();
-        let p0 = self.params.len() as u32;
-        self.params.extend(
-            other
-                .params
-                .iter()
-                .map(|&(id, span)| (names[id as usize], span)),
-        );
-        for (path, mut c) in other.components {
-            c.params = (c.params.0 + p0, c.params.1 + p0);
-            c.equations = c.equations.map(|u| type_ids[u as usize]);
-            self.components.push((path, c));
-        }
-        self.by_path.take();
-    }
-
     /// A diagnostic for a compile error, pointing at the best known source position.
     pub fn diagnostic(&self, e: &CompileError) -> Diagnostic {
         use CompileError as E;
@@ -340,7 +307,6 @@ struct Ctx<'a> {
     /// The span of every end of every connection, in the order the flattener stores them (for
     /// the diagnostics of connection errors).
     conn_spans: Vec<Span>,
-    threads: Threads,
 }
 
 /// Instantiates a loaded netlist with the component types of `reg` and parameter overrides
@@ -356,23 +322,6 @@ pub fn instantiate(
     instantiate_with(net, reg, set, &[])
 }
 
-/// How instantiation uses threads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Threads {
-    /// A netlist file with at least this many components, none of them a subsystem, builds
-    /// its second half of components on a second thread. The flat model is the same either
-    /// way (the same symbols, expressions and ids); `usize::MAX` keeps everything on one.
-    pub split_at: usize,
-}
-
-impl Default for Threads {
-    /// Two threads from 20 000 components: below that the second thread's start and the
-    /// merge cost about what it saves.
-    fn default() -> Self {
-        Self { split_at: 20_000 }
-    }
-}
-
 /// [`instantiate`] with free (trimmed) parameters: each listed component parameter becomes an
 /// unknown constant in time, determined at initialization (see `t2t::CompileOptions::free`).
 pub fn instantiate_with(
@@ -380,17 +329,6 @@ pub fn instantiate_with(
     reg: &Registry,
     set: &[(String, f64)],
     free: &[String],
-) -> (Option<FlatModel>, Vec<Diagnostic>, SpanIndex, ModelInfo) {
-    instantiate_threads(net, reg, set, free, Threads::default())
-}
-
-/// [`instantiate_with`] with the use of threads chosen (see [`Threads`]).
-pub fn instantiate_threads(
-    net: &Netlist,
-    reg: &Registry,
-    set: &[(String, f64)],
-    free: &[String],
-    threads: Threads,
 ) -> (Option<FlatModel>, Vec<Diagnostic>, SpanIndex, ModelInfo) {
     let mut ctx = Ctx {
         net,
@@ -405,7 +343,6 @@ pub fn instantiate_threads(
         info: ModelInfo::default(),
         initial: Vec::new(),
         conn_spans: Vec::new(),
-        threads,
     };
     let root = net.root_file();
     ctx.index.root = Some(root.span);
@@ -660,16 +597,7 @@ impl Ctx<'_> {
         let mut by_name: Option<FxHashMap<&str, u32>> = None;
         // Components.
         let mut exposed: FxHashMap<&str, FxHashMap<String, PortRef>> = FxHashMap::default();
-        let n = file.components.len();
-        // A large file of leaf components is built by two threads, one half each, the second
-        // half absorbed after the first as if built after it (see `Ctx::components_on_two_threads`).
-        let split = n >= self.threads.split_at.max(2)
-            && !file
-                .components
-                .iter()
-                .any(|c| matches!(c.kind, Some(nl::ComponentKind::File { file: Some(_), .. })));
-        let own = if split { n / 2 } else { n };
-        for (ci, c) in file.components.iter().enumerate().take(own) {
+        for (ci, c) in file.components.iter().enumerate() {
             let mut path = String::with_capacity(prefix.len() + c.name.value.len());
             path.push_str(prefix);
             path.push_str(&c.name.value);
@@ -703,27 +631,78 @@ impl Ctx<'_> {
                     self.index
                         .add_component(path, c.name.span, first_param, None);
                 }
-                _ => self.leaf(
-                    c,
-                    path,
-                    file,
-                    &env,
-                    &local_types,
-                    &mut types,
-                    &mut built[ci],
-                ),
+                Some(nl::ComponentKind::File { file: None, .. }) | None => {
+                    self.index
+                        .add_component(path, c.name.span, first_param, None);
+                }
+                Some(nl::ComponentKind::Type(t)) => {
+                    self.info
+                        .instances
+                        .push((path.clone(), t.value.clone(), false));
+                    let resolved = match types.get(t.value.as_str()) {
+                        Some(r) => Some(r.clone()),
+                        None => {
+                            let comp = match local_types.get(t.value.as_str()) {
+                                Some(tc) => Some(tc.clone()),
+                                None => self.reg.get(&t.value).cloned(),
+                            };
+                            comp.map(|comp| {
+                                let ut = file.types.iter().find(|u| u.name.value == t.value);
+                                let r = (comp, ut, None);
+                                types.insert(t.value.as_str(), r.clone());
+                                r
+                            })
+                        }
+                    };
+                    let Some((comp, ut, eqs)) = resolved else {
+                        let names: Vec<&str> = self
+                            .reg
+                            .names()
+                            .chain(local_types.keys().copied())
+                            .collect();
+                        let hint = nl::did_you_mean(&t.value, names.iter().copied())
+                            .map(|s| format!("did you mean `{s}`? `t2t list` shows every type"))
+                            .unwrap_or_else(|| "`t2t list` shows every component type".into());
+                        self.diags.push(
+                            Diagnostic::error(
+                                cc::UNKNOWN_TYPE,
+                                format!("unknown component type `{}`", t.value),
+                                t.span,
+                            )
+                            .with_path(path.clone())
+                            .with_hint(hint),
+                        );
+                        self.index
+                            .add_component(path, c.name.span, first_param, None);
+                        continue;
+                    };
+                    let first_port = self.flat.model().ports.len() as u32;
+                    let ok = self.instance(c, ut, &path, comp.as_ref(), &env);
+                    // Remember equation spans of user types for later structural diagnostics.
+                    let equations = match (ok, ut) {
+                        (true, Some(ut)) => Some(eqs.unwrap_or_else(|| {
+                            let spans = ut
+                                .equations
+                                .iter()
+                                .chain(&ut.initial_equations)
+                                .map(|e| e.span)
+                                .collect();
+                            self.index.type_equations.push(spans);
+                            let id = (self.index.type_equations.len() - 1) as u32;
+                            if let Some(r) = types.get_mut(t.value.as_str()) {
+                                r.2 = Some(id);
+                            }
+                            id
+                        })),
+                        _ => None,
+                    };
+                    self.index
+                        .add_component(path, c.name.span, first_param, equations);
+                    if ok {
+                        built[ci] = Some((first_port, comp));
+                    }
+                }
             }
-        }
-        if split {
-            self.components_on_two_threads(
-                file,
-                prefix,
-                own,
-                &env,
-                &local_types,
-                &mut types,
-                &mut built,
-            );
         }
         // Connections.
         for conn in &file.connections {
@@ -751,191 +730,6 @@ impl Ctx<'_> {
             out.insert(pa.name.value.clone(), end);
         }
         out
-    }
-
-    /// Builds component `c` (a component type's instance, or a component whose subsystem file
-    /// was not found) at `path`; `slot` receives its first port and type if it built.
-    #[allow(clippy::too_many_arguments)]
-    fn leaf<'f>(
-        &mut self,
-        c: &'f nl::Component,
-        path: String,
-        file: &'f nl::ModelFile,
-        env: &HashMap<String, f64>,
-        local_types: &FxHashMap<&'f str, Arc<dyn Component>>,
-        types: &mut FxHashMap<&'f str, ResolvedType<'f>>,
-        slot: &mut Option<(u32, Arc<dyn Component>)>,
-    ) {
-        let first_param = self.index.params.len();
-        let Some(nl::ComponentKind::Type(t)) = &c.kind else {
-            self.index
-                .add_component(path, c.name.span, first_param, None);
-            return;
-        };
-        self.info
-            .instances
-            .push((path.clone(), t.value.clone(), false));
-        let resolved = match types.get(t.value.as_str()) {
-            Some(r) => Some(r.clone()),
-            None => {
-                let comp = match local_types.get(t.value.as_str()) {
-                    Some(tc) => Some(tc.clone()),
-                    None => self.reg.get(&t.value).cloned(),
-                };
-                comp.map(|comp| {
-                    let ut = file.types.iter().find(|u| u.name.value == t.value);
-                    let r = (comp, ut, None);
-                    types.insert(t.value.as_str(), r.clone());
-                    r
-                })
-            }
-        };
-        let Some((comp, ut, eqs)) = resolved else {
-            let names: Vec<&str> = self
-                .reg
-                .names()
-                .chain(local_types.keys().copied())
-                .collect();
-            let hint = nl::did_you_mean(&t.value, names.iter().copied())
-                .map(|s| format!("did you mean `{s}`? `t2t list` shows every type"))
-                .unwrap_or_else(|| "`t2t list` shows every component type".into());
-            self.diags.push(
-                Diagnostic::error(
-                    cc::UNKNOWN_TYPE,
-                    format!("unknown component type `{}`", t.value),
-                    t.span,
-                )
-                .with_path(path.clone())
-                .with_hint(hint),
-            );
-            self.index
-                .add_component(path, c.name.span, first_param, None);
-            return;
-        };
-        let first_port = self.flat.model().ports.len() as u32;
-        let ok = self.instance(c, ut, &path, comp.as_ref(), env);
-        // Remember equation spans of user types for later structural diagnostics.
-        let equations = match (ok, ut) {
-            (true, Some(ut)) => Some(eqs.unwrap_or_else(|| {
-                let spans = ut
-                    .equations
-                    .iter()
-                    .chain(&ut.initial_equations)
-                    .map(|e| e.span)
-                    .collect();
-                self.index.type_equations.push(spans);
-                let id = (self.index.type_equations.len() - 1) as u32;
-                if let Some(r) = types.get_mut(t.value.as_str()) {
-                    r.2 = Some(id);
-                }
-                id
-            })),
-            _ => None,
-        };
-        self.index
-            .add_component(path, c.name.span, first_param, equations);
-        if ok {
-            *slot = Some((first_port, comp));
-        }
-    }
-
-    /// Builds `file.components[from..]` (leaf components only) on a second thread while this
-    /// one built the ones before, and takes in what it built as if this thread had built it
-    /// next: the same symbols, expressions and ids (see [`Flattener::absorb`]), diagnostics,
-    /// spans and instance list, in component order. Building a component only reads the
-    /// netlist and writes its own instance, so the halves are independent.
-    #[allow(clippy::too_many_arguments)]
-    fn components_on_two_threads<'f>(
-        &mut self,
-        file: &'f nl::ModelFile,
-        prefix: &str,
-        from: usize,
-        env: &HashMap<String, f64>,
-        local_types: &FxHashMap<&'f str, Arc<dyn Component>>,
-        types: &mut FxHashMap<&'f str, ResolvedType<'f>>,
-        built: &mut [Option<(u32, Arc<dyn Component>)>],
-    ) {
-        let rest = &file.components[from..];
-        let (net, reg, set, free, threads) =
-            (self.net, self.reg, self.set, self.free, self.threads);
-        let second = std::thread::scope(|scope| {
-            scope
-                .spawn(move || {
-                    let mut w = Ctx {
-                        net,
-                        reg,
-                        set,
-                        used_set: vec![false; set.len()],
-                        free,
-                        used_free: vec![false; free.len()],
-                        flat: Flattener::with_capacity(rest.len()),
-                        diags: Vec::new(),
-                        index: SpanIndex::default(),
-                        info: ModelInfo::default(),
-                        initial: Vec::new(),
-                        conn_spans: Vec::new(),
-                        threads,
-                    };
-                    let mut w_types: FxHashMap<&str, ResolvedType<'_>> = FxHashMap::default();
-                    let mut w_built: Vec<Option<(u32, Arc<dyn Component>)>> =
-                        vec![None; rest.len()];
-                    for (c, slot) in rest.iter().zip(&mut w_built) {
-                        let mut path = String::with_capacity(prefix.len() + c.name.value.len());
-                        path.push_str(prefix);
-                        path.push_str(&c.name.value);
-                        w.leaf(c, path, file, env, local_types, &mut w_types, slot);
-                    }
-                    // The user types whose equation spans this thread recorded, by its ids.
-                    let mut type_names: Vec<(u32, &str)> = w_types
-                        .iter()
-                        .filter_map(|(name, r)| r.2.map(|id| (id, *name)))
-                        .collect();
-                    type_names.sort_unstable();
-                    (w, w_built, type_names)
-                })
-                .join()
-        });
-        let Ok((w, w_built, type_names)) = second else {
-            self.diags.push(Diagnostic::error(
-                cc::INTERNAL,
-                "instantiating the second half of the components failed (a component panicked)",
-                file.span,
-            ));
-            return;
-        };
-        let ports_before = self.flat.model().ports.len() as u32;
-        self.flat.absorb(w.flat);
-        self.diags.extend(w.diags);
-        self.info.instances.extend(w.info.instances);
-        for (u, &w) in self.used_set.iter_mut().zip(&w.used_set) {
-            *u |= w;
-        }
-        for (u, &w) in self.used_free.iter_mut().zip(&w.used_free) {
-            *u |= w;
-        }
-        // Equation spans of user types: the entry this thread made for a type is kept, one the
-        // second thread made for a type first built there is appended (the order of first
-        // instances, as one thread would have made them).
-        let mut w_index = w.index;
-        let type_ids: Vec<u32> = type_names
-            .iter()
-            .map(|&(id, name)| match types.get_mut(name) {
-                Some((_, _, Some(own))) => *own,
-                entry => {
-                    let spans = std::mem::take(&mut w_index.type_equations[id as usize]);
-                    self.index.type_equations.push(spans);
-                    let new = (self.index.type_equations.len() - 1) as u32;
-                    if let Some(r) = entry {
-                        r.2 = Some(new);
-                    }
-                    new
-                }
-            })
-            .collect();
-        self.index.absorb(w_index, &type_ids);
-        for (slot, b) in built[from..].iter_mut().zip(w_built) {
-            *slot = b.map(|(port, comp)| (port + ports_before, comp));
-        }
     }
 
     /// A connection end `text` of the file instantiated under `prefix`: a port exposed by a

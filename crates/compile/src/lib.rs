@@ -27,9 +27,7 @@ pub use flat::{
     ConnectionAlias, ConnectionText, FlatEquation, FlatModel, Flattener, InstanceInfo, PortInfo,
     Role, SymInfo,
 };
-pub use instantiate::{
-    instantiate, instantiate_threads, instantiate_with, ModelInfo, SpanIndex, Threads,
-};
+pub use instantiate::{instantiate, instantiate_with, ModelInfo, SpanIndex};
 
 use std::time::Instant;
 

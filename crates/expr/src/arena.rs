@@ -637,65 +637,6 @@ impl Arena {
         self.nodes.push(node);
     }
 
-    /// Appends the nodes of `other` as if they had been built here, after this arena's own, in
-    /// `other`'s order, with each symbol `s` of `other` renamed `sym(s)`. Returns the id here of
-    /// every node of `other` (by [`ExprId::index`]).
-    ///
-    /// This is what lets two threads build parts of one model in arenas of their own: `other`'s
-    /// functions are registered first, in its order; a node this arena already has (a constant,
-    /// a node over shared symbols) is found, not added; every other node is added in `other`'s
-    /// order. `sym` must be injective, so nodes distinct in `other` stay distinct here, and
-    /// every decision the constructors made in `other` (folds depend on constants, kinds and
-    /// the equality of operands) is the one they would have made here. The one decision that
-    /// depends on ids, the operand order of commutative operations, is made again with the ids
-    /// here. So the nodes and their ids are exactly those of building everything in this
-    /// arena, one part after the other.
-    pub fn absorb(&mut self, other: &Arena, sym: &mut dyn FnMut(SymId) -> SymId) -> Vec<ExprId> {
-        let funcs: Vec<FuncId> = other
-            .funcs
-            .iter()
-            .map(|f| self.register(f.clone()))
-            .collect();
-        let mut map: Vec<ExprId> = Vec::with_capacity(other.nodes.len());
-        let mut args: Vec<ExprId> = Vec::new();
-        for &node in &other.nodes {
-            let id = match node {
-                Node::Const(_) | Node::Time => self.intern(node),
-                Node::Sym(s) => self.sym(sym(s)),
-                Node::Unary(op, a) => self.intern(Node::Unary(op, map[a.index()])),
-                Node::Binary(op, a, b) => {
-                    let (a, b) = (map[a.index()], map[b.index()]);
-                    let (a, b) = if is_commutative(op) && b < a {
-                        (b, a)
-                    } else {
-                        (a, b)
-                    };
-                    self.intern(Node::Binary(op, a, b))
-                }
-                Node::Rel { op, a, b, event } => self.intern(Node::Rel {
-                    op,
-                    a: map[a.index()],
-                    b: map[b.index()],
-                    event,
-                }),
-                Node::If(c, a, b) => {
-                    self.intern(Node::If(map[c.index()], map[a.index()], map[b.index()]))
-                }
-                Node::Call { func, start, len } => {
-                    args.clear();
-                    args.extend(
-                        other.args[start as usize..(start + len) as usize]
-                            .iter()
-                            .map(|x| map[x.index()]),
-                    );
-                    self.call_id(funcs[func.0 as usize], &args)
-                }
-            };
-            map.push(id);
-        }
-        map
-    }
-
     /// Whether any node is an event relation (`Node::Rel` with `event: true`), reachable or not.
     pub fn has_event_relations(&self) -> bool {
         self.event_relations > 0
@@ -1337,73 +1278,6 @@ pub fn pow(a: f64, b: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// One part of a model: symbols `base..base + 3`, shared constants, commutative operations
-    /// whose operand order depends on ids, folds, relations, branches and calls.
-    fn part(
-        ar: &mut Arena,
-        base: u32,
-        f: &Arc<dyn ExternalFunction>,
-        g: &Arc<dyn ExternalFunction>,
-    ) -> Vec<ExprId> {
-        let x = ar.sym(SymId(base));
-        let two = ar.constant(2.0);
-        let y = ar.sym(SymId(base + 1));
-        let z = ar.sym(SymId(base + 2));
-        let a = ar.mul(two, x);
-        let b = ar.add(y, a);
-        let nx = ar.neg(x);
-        let c = ar.add(b, nx);
-        let zero = ar.zero();
-        let d = ar.sub(c, zero);
-        let half = ar.constant(0.5);
-        let e = ar.binary(Binary::Max, z, half);
-        let r = ar.relation(RelOp::Gt, e, y, true);
-        let w = ar.if_then_else(r, d, z);
-        let k = ar.call(f.clone(), &[w, two]).unwrap();
-        let folded = ar.call(g.clone(), &[two, half]).unwrap();
-        let m = ar.mul(k, folded);
-        let t = ar.time();
-        let s = ar.unary(Unary::Sin, t);
-        let out = ar.add(m, s);
-        vec![a, b, c, d, e, r, w, k, m, out]
-    }
-
-    #[test]
-    fn absorbing_a_part_gives_the_nodes_of_building_it_in_place() {
-        use crate::FnExternal;
-        let f: Arc<dyn ExternalFunction> =
-            Arc::new(FnExternal::new("f", 2, |v| v[0] * v[1], vec![None, None]));
-        let g: Arc<dyn ExternalFunction> =
-            Arc::new(FnExternal::new("g", 2, |v| v[0] + v[1], vec![None, None]));
-        // In place: part one over symbols 0.., part two over symbols 10...
-        let mut seq = Arena::new();
-        part(&mut seq, 0, &f, &g);
-        let want = part(&mut seq, 10, &f, &g);
-        // Two arenas: part two over local symbols 0.., renamed on absorption. The second arena
-        // registers `g` (whose call folds) before `f`: the registration order is kept.
-        let mut one = Arena::new();
-        part(&mut one, 0, &f, &g);
-        let mut two = Arena::new();
-        two.register(g.clone());
-        let local = part(&mut two, 0, &f, &g);
-        let map = one.absorb(&two, &mut |s| SymId(s.0 + 10));
-        assert_eq!(
-            local.iter().map(|e| map[e.index()]).collect::<Vec<_>>(),
-            want
-        );
-        assert_eq!(one.len(), seq.len());
-        for i in 0..seq.len() {
-            let e = ExprId(i as u32);
-            assert_eq!(one.node(e), seq.node(e), "node {i}");
-            assert_eq!(one.call_args(e), seq.call_args(e), "arguments of node {i}");
-        }
-        // The absorbed nodes are interned: building them again finds them.
-        let n = one.len();
-        assert_eq!(part(&mut one, 10, &f, &g), want);
-        assert_eq!(one.len(), n);
-        assert_eq!(one.has_event_relations(), seq.has_event_relations());
-    }
 
     #[test]
     fn segments_grow_and_keep_every_node_across_a_release() {
