@@ -32,28 +32,39 @@ pub struct Aliases {
     pub n_constants: usize,
 }
 
+/// Signs are `i8` (`±1`): a model has millions of symbols, and the union-find is made anew for
+/// each round.
 struct SignedUnionFind {
     parent: Vec<u32>,
-    sign: Vec<f64>,
+    sign: Vec<i8>,
 }
 
 impl SignedUnionFind {
     fn new(n: usize) -> Self {
         Self {
             parent: (0..n as u32).collect(),
-            sign: vec![1.0; n],
+            sign: vec![1; n],
         }
     }
     fn grow(&mut self, n: usize) {
         while self.parent.len() < n {
             self.parent.push(self.parent.len() as u32);
-            self.sign.push(1.0);
+            self.sign.push(1);
         }
+    }
+    /// Makes `child` a member of `parent`'s class with `child = rel * parent`.
+    fn link(&mut self, child: usize, parent: usize, rel: f64) {
+        self.parent[child] = parent as u32;
+        self.sign[child] = if rel < 0.0 { -1 } else { 1 };
     }
     /// `(root, s)` with `x = s * root`.
     fn find(&mut self, x: usize) -> (usize, f64) {
+        let (root, s) = self.find_signed(x);
+        (root, f64::from(s))
+    }
+    fn find_signed(&mut self, x: usize) -> (usize, i8) {
         let mut cur = x;
-        let mut s = 1.0;
+        let mut s: i8 = 1;
         while self.parent[cur] as usize != cur {
             s *= self.sign[cur];
             cur = self.parent[cur] as usize;
@@ -310,6 +321,23 @@ fn round(
     examine: &[usize],
     connection_aliases: &[ConnectionAlias],
 ) -> Result<Round, CompileError> {
+    let zero = m.arena.zero();
+    // The last round usually finds nothing: look for a first alias before making the tables
+    // by symbol below (tens of megabytes in a large model). `pattern` makes no node for an
+    // equation that is none, and the same node again for one that is.
+    if connection_aliases.is_empty()
+        && !examine
+            .iter()
+            .any(|&i| pattern(m, &mut ctx.known, residuals[i]).is_some())
+    {
+        return Ok(Round {
+            bindings: Vec::new(),
+            removed: vec![false; residuals.len()],
+            rejected: Vec::new(),
+            n_aliases: 0,
+            n_constants: 0,
+        });
+    }
     let n = m.syms.len();
     let mut uf = SignedUnionFind::new(n);
     let mut bound: Vec<Option<ExprId>> = vec![None; n];
@@ -323,7 +351,6 @@ fn round(
     let mut n_constants = 0;
     // The residuals, then the connection aliases (which come after every equation): `Ok(i)` is
     // residual `i`, `Err(k)` connection alias `k`.
-    let zero = m.arena.zero();
     let sources = examine
         .iter()
         .map(|&i| Ok(i))
@@ -360,8 +387,7 @@ fn round(
                 } else {
                     (ra, rb)
                 };
-                uf.parent[child] = parent as u32;
-                uf.sign[child] = rel;
+                uf.link(child, parent, rel);
                 children.push(child);
                 let b_child = bound[child].take();
                 if let Some(c) = b_child {
@@ -404,8 +430,7 @@ fn round(
             let (rda, sda) = uf.find(da.0 as usize);
             let (rdr, sdr) = uf.find(dr.0 as usize);
             if rda != rdr {
-                uf.parent[rda] = rdr as u32;
-                uf.sign[rda] = sda * s * sdr;
+                uf.link(rda, rdr, sda * s * sdr);
                 children.push(rda);
                 if rda > a && rda < n {
                     pending.set(rda);
@@ -697,15 +722,15 @@ mod tests {
         let mut uf = SignedUnionFind::new(4);
         // 0 = -1 * 1, 1 = -1 * 2, 2 = 1 * 3  ->  0 = 3, 1 = -3
         uf.parent[0] = 1;
-        uf.sign[0] = -1.0;
+        uf.sign[0] = -1;
         uf.parent[1] = 2;
-        uf.sign[1] = -1.0;
+        uf.sign[1] = -1;
         uf.parent[2] = 3;
-        uf.sign[2] = 1.0;
+        uf.sign[2] = 1;
         assert_eq!(uf.find(0), (3, 1.0));
         // Compressed: every node on the path points at the root with its own total sign.
-        assert_eq!((uf.parent[0], uf.sign[0]), (3, 1.0));
-        assert_eq!((uf.parent[1], uf.sign[1]), (3, -1.0));
+        assert_eq!((uf.parent[0], uf.sign[0]), (3, 1));
+        assert_eq!((uf.parent[1], uf.sign[1]), (3, -1));
         assert_eq!(uf.find(1), (3, -1.0));
         assert_eq!(uf.find(3), (3, 1.0));
     }
