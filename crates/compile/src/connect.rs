@@ -21,15 +21,14 @@ use t2t_domain::{Domain, EqOrigin, VarKind};
 use t2t_expr::{did_you_mean, ExprId, SymId};
 
 use crate::error::CompileError;
-use crate::flat::{ConnectionAlias, ConnectionText, FlatEquation, FlatModel, SymExprs};
+use crate::flat::{ConnectionAlias, ConnectionText, FlatEquation, FlatModel};
 
 /// The mass flow (kg/s) below which stream mixing regularizes: small against any flow of
 /// interest, large against round-off.
 pub const MIXING_EPS: f64 = 1e-7;
 
-/// Generates all connection equations into `m`; returns every problem found. `sym_exprs`
-/// remembers the expression of each symbol (see [`SymExprs`]).
-pub(crate) fn connect(m: &mut FlatModel, sym_exprs: &mut SymExprs) -> Vec<CompileError> {
+/// Generates all connection equations into `m`; returns every problem found.
+pub(crate) fn connect(m: &mut FlatModel) -> Vec<CompileError> {
     let mut errors = Vec::new();
     let n = m.ports.len();
     let mut uf: UnionFind<usize> = UnionFind::new(n);
@@ -85,7 +84,6 @@ pub(crate) fn connect(m: &mut FlatModel, sym_exprs: &mut SymExprs) -> Vec<Compil
     let mut order = Vec::new();
     let mut out = Out {
         m,
-        sym_exprs,
         text: String::new(),
         no_component: Arc::from(""),
     };
@@ -132,7 +130,6 @@ fn check_pair(m: &FlatModel, a: usize, b: usize, errors: &mut Vec<CompileError>)
 /// Where connection equations go, with a reused buffer for their texts.
 struct Out<'a> {
     m: &'a mut FlatModel,
-    sym_exprs: &'a mut SymExprs,
     /// The text of the equation being made (cleared before each).
     text: String,
     /// The (empty) component of every connection equation, shared.
@@ -142,7 +139,7 @@ struct Out<'a> {
 impl Out<'_> {
     /// The expression of symbol `s`.
     fn sym(&mut self, s: SymId) -> ExprId {
-        self.sym_exprs.expr(&mut self.m.arena, s)
+        self.m.arena.sym(s)
     }
 
     /// Appends `port.var` of port `i` to the text.

@@ -499,9 +499,6 @@ impl FlatModel {
 #[derive(Debug, Default)]
 pub struct Flattener {
     model: FlatModel,
-    /// `arena.sym(s)` by symbol once asked for: saves a probe of the arena's (large, cache-cold)
-    /// hash-consing table for every later use of a port or local variable.
-    sym_exprs: SymExprs,
     /// The attributes of each domain's port variables (by `Domain as usize`), built once: every
     /// port of the model would otherwise intern the same unit and doc strings again.
     port_attrs: Vec<Option<Vec<Arc<VarAttrs>>>>,
@@ -509,41 +506,10 @@ pub struct Flattener {
     param_attrs: FxHashMap<String, Arc<VarAttrs>>,
 }
 
-/// The expression `arena.sym(s)` of each symbol, once made. Only ever holds what the arena
-/// returned, so using it yields the same expressions (and the same node order) as asking the
-/// arena every time.
-#[derive(Debug, Default)]
-pub(crate) struct SymExprs(Vec<Option<ExprId>>);
-
-impl SymExprs {
-    fn get(&self, s: SymId) -> Option<ExprId> {
-        self.0.get(s.0 as usize).copied().flatten()
-    }
-
-    fn set(&mut self, s: SymId, e: ExprId) {
-        let i = s.0 as usize;
-        if i >= self.0.len() {
-            self.0.resize(i + 1, None);
-        }
-        self.0[i] = Some(e);
-    }
-
-    /// `arena.sym(s)`, remembered.
-    pub(crate) fn expr(&mut self, arena: &mut Arena, s: SymId) -> ExprId {
-        if let Some(e) = self.get(s) {
-            return e;
-        }
-        let e = arena.sym(s);
-        self.set(s, e);
-        e
-    }
-}
-
 /// The [`Sink`] of one instance being built: the flat model plus where the instance's ports
 /// are, so the builder finds a port variable by index instead of by its path string.
 struct InstanceSink<'m> {
     model: &'m mut FlatModel,
-    sym_exprs: &'m mut SymExprs,
     /// Index in `model.ports` of the instance's first port; its ports follow in declaration
     /// order.
     first_port: usize,
@@ -610,13 +576,7 @@ impl Sink for InstanceSink<'_> {
                 s
             }
         };
-        Some(self.sym_exprs.expr(&mut self.model.arena, s))
-    }
-    fn sym_expr(&self, s: SymId) -> Option<ExprId> {
-        self.sym_exprs.get(s)
-    }
-    fn remember_sym_expr(&mut self, s: SymId, e: ExprId) {
-        self.sym_exprs.set(s, e);
+        Some(self.model.arena.sym(s))
     }
 }
 
@@ -663,7 +623,7 @@ impl Flattener {
         let s = self
             .model
             .add_sym_shared(path, Role::Parameter { value }, attrs);
-        self.sym_exprs.expr(&mut self.model.arena, s)
+        self.model.arena.sym(s)
     }
 
     /// Adds a *free* parameter for trimming: an unknown constant in time (`der(p) = 0`) whose
@@ -676,7 +636,7 @@ impl Flattener {
             .doc("free (trimmed) parameter");
         let s = self.model.add_sym(path, Role::Variable, attrs);
         let d = self.model.der_sym(s);
-        let de = self.sym_exprs.expr(&mut self.model.arena, d);
+        let de = self.model.arena.sym(d);
         self.model.equations.push(FlatEquation {
             residual: de,
             origin: EqOrigin {
@@ -685,7 +645,7 @@ impl Flattener {
                 tag: None,
             },
         });
-        self.sym_exprs.expr(&mut self.model.arena, s)
+        self.model.arena.sym(s)
     }
 
     /// Instantiates `component` at `path` with `params` (in the order of its declaration).
@@ -743,7 +703,6 @@ impl Flattener {
         });
         let mut sink = InstanceSink {
             model: &mut self.model,
-            sym_exprs: &mut self.sym_exprs,
             first_port,
             n_ports: decl.ports.len(),
         };
@@ -779,7 +738,7 @@ impl Flattener {
 
     /// [`Flattener::finish`] returning the model also when connecting failed (for diagnostics).
     pub(crate) fn finish_parts(mut self) -> (FlatModel, Vec<CompileError>) {
-        let errors = crate::connect::connect(&mut self.model, &mut self.sym_exprs);
+        let errors = crate::connect::connect(&mut self.model);
         (self.model, errors)
     }
 }
@@ -878,27 +837,5 @@ impl Sink for FlatModel {
     fn initial_equation(&mut self, residual: ExprId, origin: EqOrigin) {
         self.initial_equations
             .push(FlatEquation { residual, origin });
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn sym_exprs_only_repeat_what_the_arena_said() {
-        let mut arena = Arena::new();
-        let mut c = SymExprs::default();
-        assert_eq!(c.get(SymId(5)), None);
-        let e5 = c.expr(&mut arena, SymId(5));
-        assert_eq!(e5, arena.sym(SymId(5)));
-        let n = arena.len();
-        // A remembered symbol creates nothing and gives the same node.
-        assert_eq!(c.expr(&mut arena, SymId(5)), e5);
-        assert_eq!(arena.len(), n);
-        assert_eq!(c.get(SymId(0)), None);
-        let e0 = c.expr(&mut arena, SymId(0));
-        assert_eq!(e0, arena.sym(SymId(0)));
-        assert_ne!(e0, e5);
     }
 }

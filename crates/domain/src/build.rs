@@ -193,16 +193,6 @@ pub trait Sink {
     fn instance_in_stream(&mut self, _port: usize, _var: usize) -> Option<ExprId> {
         None
     }
-
-    /// The expression `arena.sym(s)` if the sink remembered it (see
-    /// [`Sink::remember_sym_expr`]): saves a lookup in the arena's hash-consing table, whose
-    /// misses dominate at 1e6 nodes. `None` (the default) means: ask the arena.
-    fn sym_expr(&self, _s: SymId) -> Option<ExprId> {
-        None
-    }
-
-    /// Records `e = arena.sym(s)` for [`Sink::sym_expr`]. The default forgets it.
-    fn remember_sym_expr(&mut self, _s: SymId, _e: ExprId) {}
 }
 
 /// Errors a component reports while building.
@@ -544,24 +534,9 @@ impl<'a> Builder<'a> {
         Some((pi, k))
     }
 
-    /// `arena.sym(s)` through the sink's memory of symbol expressions (the arena in place).
+    /// `arena.sym(s)` (one read of the arena's dense symbol index).
     fn sym_expr_here(&mut self, s: SymId) -> ExprId {
-        if let Some(e) = self.sink.sym_expr(s) {
-            return e;
-        }
-        let e = self.sink.arena().sym(s);
-        self.sink.remember_sym_expr(s, e);
-        e
-    }
-
-    /// [`Builder::sym_expr_here`] while the sink's arena is moved out into `arena`.
-    fn sym_expr_in(&mut self, arena: &mut Arena, s: SymId) -> ExprId {
-        if let Some(e) = self.sink.sym_expr(s) {
-            return e;
-        }
-        let e = arena.sym(s);
-        self.sink.remember_sym_expr(s, e);
-        e
+        self.sink.arena().sym(s)
     }
 
     /// `inStream(port.var)`.
@@ -833,7 +808,7 @@ impl Resolver for Builder<'_> {
                         self.sink_port(&full, var)?
                     }
                 };
-                return Ok(self.sym_expr_in(arena, s));
+                return Ok(arena.sym(s));
             }
         }
         Err(self.unknown("name", path))
