@@ -119,9 +119,9 @@ fn check_pair(m: &FlatModel, a: usize, b: usize, errors: &mut Vec<CompileError>)
         if ma != mb {
             errors.push(CompileError::MediumMismatch {
                 a: pa.path.clone(),
-                medium_a: ma.clone(),
+                medium_a: ma.to_string(),
                 b: pb.path.clone(),
-                medium_b: mb.clone(),
+                medium_b: mb.to_string(),
             });
         }
     }

@@ -125,8 +125,8 @@ pub struct PortInfo {
     pub path: String,
     /// Domain.
     pub domain: Domain,
-    /// Medium name of a fluid port.
-    pub medium: Option<String>,
+    /// Medium name of a fluid port (shared: every port of a medium holds the same text).
+    pub medium: Option<Arc<str>>,
     /// Symbols of the domain's variables, in [`Domain::variables`] order.
     pub vars: Vec<SymId>,
     /// `inStream(...)` placeholder symbols made on request, by variable index; empty for a
@@ -664,11 +664,11 @@ impl Flattener {
         for p in &decl.ports {
             let medium = match &p.medium {
                 MediumSpec::None => None,
-                MediumSpec::Fixed(m) => Some(m.clone()),
+                MediumSpec::Fixed(m) => Some(t2t_domain::intern(m)),
                 MediumSpec::Param(name) => {
                     let i = decl.params.iter().position(|d| &d.name == name);
                     match i.and_then(|i| params.get(i)) {
-                        Some(ParamValue::Text(t)) => Some(t.clone()),
+                        Some(ParamValue::Text(t)) => Some(t2t_domain::intern(t)),
                         _ => None,
                     }
                 }
