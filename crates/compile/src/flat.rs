@@ -139,8 +139,8 @@ pub struct PortInfo {
 pub struct InstanceInfo {
     /// Full path.
     pub path: String,
-    /// Type name.
-    pub type_name: String,
+    /// Type name (shared by the instances of a type).
+    pub type_name: Arc<str>,
 }
 
 /// The flat model.
@@ -699,7 +699,7 @@ impl Flattener {
         }
         self.model.instances.push(InstanceInfo {
             path: path.to_string(),
-            type_name: decl.name.clone(),
+            type_name: t2t_domain::intern(&decl.name),
         });
         let mut sink = InstanceSink {
             model: &mut self.model,

@@ -282,8 +282,9 @@ pub struct ModelInfo {
     pub experiment: Option<nl::Experiment>,
     /// Subsystem/component paths initialized in steady state (`""` = whole model).
     pub steady_state: Vec<String>,
-    /// Graph of instances for `t2t graph`: (path, type or file, is subsystem).
-    pub instances: Vec<(String, String, bool)>,
+    /// Graph of instances for `t2t graph`: (path, type or file (shared by the instances of
+    /// one), is subsystem).
+    pub instances: Vec<(String, Arc<str>, bool)>,
 }
 
 /// A component type as a file's instances use it: the component, the user type of the file it
@@ -623,9 +624,11 @@ impl Ctx<'_> {
                             ),
                         }
                     }
-                    self.info
-                        .instances
-                        .push((path.clone(), fpath.value.clone(), true));
+                    self.info.instances.push((
+                        path.clone(),
+                        t2t_domain::intern(&fpath.value),
+                        true,
+                    ));
                     let ports = self.file(*sub, &format!("{path}."), &sub_over);
                     exposed.insert(c.name.value.as_str(), ports);
                     self.index
@@ -638,7 +641,7 @@ impl Ctx<'_> {
                 Some(nl::ComponentKind::Type(t)) => {
                     self.info
                         .instances
-                        .push((path.clone(), t.value.clone(), false));
+                        .push((path.clone(), t2t_domain::intern(&t.value), false));
                     let resolved = match types.get(t.value.as_str()) {
                         Some(r) => Some(r.clone()),
                         None => {

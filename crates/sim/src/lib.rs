@@ -389,17 +389,17 @@ impl Compiled {
     /// The component graph as Graphviz DOT; subsystems are clusters.
     pub fn graph_dot(&self) -> String {
         let mut s = String::from("graph model {\n  node [shape=box, fontname=\"Helvetica\"];\n");
-        let subsystems: Vec<&(String, String, bool)> =
+        let subsystems: Vec<&(String, std::sync::Arc<str>, bool)> =
             self.info.instances.iter().filter(|i| i.2).collect();
-        let comps: Vec<&(String, String, bool)> =
+        let comps: Vec<&(String, std::sync::Arc<str>, bool)> =
             self.info.instances.iter().filter(|i| !i.2).collect();
         let parent = |p: &str| p.rsplit_once('.').map(|x| x.0.to_string());
         // Emit clusters recursively by path prefix.
         fn emit(
             s: &mut String,
             scope: Option<&str>,
-            subs: &[&(String, String, bool)],
-            comps: &[&(String, String, bool)],
+            subs: &[&(String, std::sync::Arc<str>, bool)],
+            comps: &[&(String, std::sync::Arc<str>, bool)],
             parent: &dyn Fn(&str) -> Option<String>,
             depth: usize,
         ) {
