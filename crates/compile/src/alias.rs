@@ -819,8 +819,8 @@ mod tests {
                     path: path.into(),
                     domain: Domain::Heat,
                     medium: None,
-                    vars: vec![sym(&m, t), sym(&m, q)],
-                    in_stream: vec![],
+                    vars: [sym(&m, t), sym(&m, q)].into_iter().collect(),
+                    in_stream: crate::flat::PortVars::filled(None, 0),
                 });
             }
             let mut res = vec![m.arena.sub(xt, tx), m.arena.sub(yt, ty)];

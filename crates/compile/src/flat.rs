@@ -118,6 +118,71 @@ pub struct FlatEquation {
     pub origin: EqOrigin,
 }
 
+/// Most variables a port of any domain has ([`Domain::variables`]; a test checks it).
+pub const MAX_PORT_VARS: usize = 4;
+
+/// Up to [`MAX_PORT_VARS`] values stored in place (a port's variables): a model has hundreds of
+/// thousands of ports, and two small heap blocks each cost more than the values. Reads as a
+/// slice; prints as a list.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct PortVars<T: Copy> {
+    values: [T; MAX_PORT_VARS],
+    len: u8,
+}
+
+impl<T: Copy + Default> PortVars<T> {
+    /// `n` copies of `value`.
+    ///
+    /// # Panics
+    /// If `n` exceeds [`MAX_PORT_VARS`] (no domain has that many variables).
+    pub fn filled(value: T, n: usize) -> Self {
+        assert!(
+            n <= MAX_PORT_VARS,
+            "a port has at most {MAX_PORT_VARS} variables"
+        );
+        Self {
+            values: [value; MAX_PORT_VARS],
+            len: n as u8,
+        }
+    }
+}
+
+impl<T: Copy + Default> FromIterator<T> for PortVars<T> {
+    /// # Panics
+    /// If the iterator yields more than [`MAX_PORT_VARS`] values.
+    fn from_iter<I: IntoIterator<Item = T>>(iter: I) -> Self {
+        let mut v = Self::filled(T::default(), 0);
+        for x in iter {
+            assert!(
+                (v.len as usize) < MAX_PORT_VARS,
+                "a port has at most {MAX_PORT_VARS} variables"
+            );
+            v.values[v.len as usize] = x;
+            v.len += 1;
+        }
+        v
+    }
+}
+
+impl<T: Copy> std::ops::Deref for PortVars<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        &self.values[..self.len as usize]
+    }
+}
+
+impl<T: Copy> std::ops::DerefMut for PortVars<T> {
+    fn deref_mut(&mut self) -> &mut [T] {
+        &mut self.values[..self.len as usize]
+    }
+}
+
+impl<T: Copy + std::fmt::Debug> std::fmt::Debug for PortVars<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
 /// A port of an instance.
 #[derive(Clone, Debug)]
 pub struct PortInfo {
@@ -128,10 +193,10 @@ pub struct PortInfo {
     /// Medium name of a fluid port (shared: every port of a medium holds the same text).
     pub medium: Option<Arc<str>>,
     /// Symbols of the domain's variables, in [`Domain::variables`] order.
-    pub vars: Vec<SymId>,
+    pub vars: PortVars<SymId>,
     /// `inStream(...)` placeholder symbols made on request, by variable index; empty for a
-    /// domain without stream variables (most ports: no allocation for them).
-    pub in_stream: Vec<Option<SymId>>,
+    /// domain without stream variables.
+    pub in_stream: PortVars<Option<SymId>>,
 }
 
 /// One component instance.
@@ -679,14 +744,17 @@ impl Flattener {
             port_path.push_str(&p.name);
             let templates = port_attrs_of(&mut self.port_attrs, p.domain);
             let variables = p.domain.variables();
-            let mut vars = Vec::with_capacity(variables.len());
-            for (v, attrs) in variables.iter().zip(templates) {
-                vars.push(self.model.add_sym_parts(
-                    &[&port_path, ".", v.name],
-                    Role::Variable,
-                    attrs.clone(),
-                ));
-            }
+            let vars: PortVars<SymId> = variables
+                .iter()
+                .zip(templates)
+                .map(|(v, attrs)| {
+                    self.model.add_sym_parts(
+                        &[&port_path, ".", v.name],
+                        Role::Variable,
+                        attrs.clone(),
+                    )
+                })
+                .collect();
             let has_streams = variables.iter().any(|v| v.kind == VarKind::Stream);
             let n = if has_streams { vars.len() } else { 0 };
             self.model.ports.push(PortInfo {
@@ -694,7 +762,7 @@ impl Flattener {
                 domain: p.domain,
                 medium,
                 vars,
-                in_stream: vec![None; n],
+                in_stream: PortVars::filled(None, n),
             });
         }
         self.model.instances.push(InstanceInfo {
@@ -837,5 +905,35 @@ impl Sink for FlatModel {
     fn initial_equation(&mut self, residual: ExprId, origin: EqOrigin) {
         self.initial_equations
             .push(FlatEquation { residual, origin });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_domain_fits_in_place_and_port_vars_read_as_slices() {
+        for d in [
+            Domain::Gas,
+            Domain::Liquid,
+            Domain::Heat,
+            Domain::Shaft,
+            Domain::Electrical,
+            Domain::SignalIn,
+            Domain::SignalOut,
+        ] {
+            assert!(d.variables().len() <= MAX_PORT_VARS, "{d}");
+        }
+        let mut v: PortVars<SymId> = (3..6).map(SymId).collect();
+        assert_eq!(&v[..], &[SymId(3), SymId(4), SymId(5)]);
+        v[1] = SymId(9);
+        assert_eq!(
+            format!("{v:?}"),
+            format!("{:?}", vec![SymId(3), SymId(9), SymId(5)])
+        );
+        let s = PortVars::filled(None::<SymId>, 2);
+        assert_eq!(format!("{s:?}"), "[None, None]");
+        assert!(PortVars::filled(0u8, 0).is_empty());
     }
 }

@@ -25,7 +25,7 @@ pub use connect::MIXING_EPS;
 pub use error::{Anchor, CompileError, EqRef};
 pub use flat::{
     ConnectionAlias, ConnectionText, FlatEquation, FlatModel, Flattener, InstanceInfo, PortInfo,
-    Role, SymInfo,
+    PortVars, Role, SymInfo, MAX_PORT_VARS,
 };
 pub use instantiate::{instantiate, instantiate_with, ModelInfo, SpanIndex};
 

@@ -32,7 +32,7 @@ impl ExprId {
 
 /// A symbol: a named input of expressions (an unknown, a derivative, a parameter...). What a
 /// symbol means is up to the caller; the arena only stores the number.
-#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug, Default)]
 pub struct SymId(pub u32);
 
 /// Identifies an external function registered in an [`Arena`].
