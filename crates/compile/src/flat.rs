@@ -599,6 +599,10 @@ impl Sink for InstanceSink<'_> {
     fn new_variable(&mut self, path: String, attrs: VarAttrs) -> SymId {
         self.model.new_variable(path, attrs)
     }
+    fn new_variable_at(&mut self, instance: &str, name: &str, attrs: VarAttrs) -> SymId {
+        self.model
+            .add_sym_parts(&[instance, ".", name], Role::Variable, Arc::new(attrs))
+    }
     fn port_variable(&mut self, port_path: &str, var: &str) -> Result<SymId, String> {
         self.model.port_variable(port_path, var)
     }
@@ -670,13 +674,14 @@ impl Flattener {
         &self.model
     }
 
-    /// Adds a parameter symbol named `path` with `value`.
-    pub fn add_parameter(&mut self, path: &str, value: f64, unit: &str) -> ExprId {
-        self.add_parameter_named(path.to_string(), value, unit)
+    /// [`Flattener::add_parameter`] taking the name by value.
+    pub fn add_parameter_named(&mut self, path: String, value: f64, unit: &str) -> ExprId {
+        self.add_parameter(&path, value, unit)
     }
 
-    /// [`Flattener::add_parameter`] taking the name by value (no copy of the path).
-    pub fn add_parameter_named(&mut self, path: String, value: f64, unit: &str) -> ExprId {
+    /// Adds a parameter symbol named `path` with `value` (the name is copied into the model's
+    /// name table).
+    pub fn add_parameter(&mut self, path: &str, value: f64, unit: &str) -> ExprId {
         let attrs = match self.param_attrs.get(unit) {
             Some(a) => a.clone(),
             None => {

@@ -308,6 +308,8 @@ struct Ctx<'a> {
     /// The span of every end of every connection, in the order the flattener stores them (for
     /// the diagnostics of connection errors).
     conn_spans: Vec<Span>,
+    /// Reused for the full path of each component parameter.
+    param_path: String,
 }
 
 /// Instantiates a loaded netlist with the component types of `reg` and parameter overrides
@@ -344,6 +346,7 @@ pub fn instantiate_with(
         info: ModelInfo::default(),
         initial: Vec::new(),
         conn_spans: Vec::new(),
+        param_path: String::new(),
     };
     let root = net.root_file();
     ctx.index.root = Some(root.span);
@@ -976,17 +979,21 @@ impl Ctx<'_> {
             }
         }
         let mut values = Vec::with_capacity(decl.params.len());
+        // One buffer for every parameter's full path: the flattener copies the name into its
+        // table, so a string per parameter (millions in a large model) would only be freed.
+        let mut full = std::mem::take(&mut self.param_path);
         for p in &decl.params {
             let given = c.params.iter().find(|b| b.name.value == p.name);
-            let mut full = String::with_capacity(path.len() + 1 + p.name.len());
+            full.clear();
             full.push_str(path);
             full.push('.');
             full.push_str(&p.name);
-            match self.param_value(p, given, full, env, c.name.span) {
+            match self.param_value(p, given, &full, env, c.name.span) {
                 Some(v) => values.push(v),
                 None => ok = false,
             }
         }
+        self.param_path = full;
         // Variable overrides.
         let mut ov = VarOverrides::default();
         for b in &c.start {
@@ -1089,11 +1096,10 @@ impl Ctx<'_> {
         &mut self,
         p: &ParamDecl,
         given: Option<&nl::Binding>,
-        full_path: String,
+        full: &str,
         env: &HashMap<String, f64>,
         comp_span: Span,
     ) -> Option<ParamValue> {
-        let full = full_path.as_str();
         let bad = |ctx: &mut Self, span: Span, code: Code, msg: String| {
             ctx.diags.push(
                 Diagnostic::error(code, format!("parameter `{full}`: {msg}"), span)
@@ -1197,7 +1203,7 @@ impl Ctx<'_> {
                         self.used_free[i] = true;
                         self.flat.add_free_parameter(full, value, &p.unit)
                     }
-                    None => self.flat.add_parameter_named(full_path, value, &p.unit),
+                    None => self.flat.add_parameter(full, value, &p.unit),
                 };
                 Some(ParamValue::Real { value, expr })
             }

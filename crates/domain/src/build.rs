@@ -167,6 +167,11 @@ pub trait Sink {
     fn arena(&mut self) -> &mut Arena;
     /// Creates a variable named `path` (full netlist path) and returns its symbol.
     fn new_variable(&mut self, path: String, attrs: VarAttrs) -> SymId;
+    /// [`Sink::new_variable`] named `instance.name`, for a sink that can write the name without
+    /// building it first (the default builds it).
+    fn new_variable_at(&mut self, instance: &str, name: &str, attrs: VarAttrs) -> SymId {
+        self.new_variable(format!("{instance}.{name}"), attrs)
+    }
     /// The symbol of variable `var` of the port at full path `port_path`.
     fn port_variable(&mut self, port_path: &str, var: &str) -> Result<SymId, String>;
     /// `inStream(var)` at the port at `port_path`.
@@ -565,11 +570,7 @@ impl<'a> Builder<'a> {
         if let Some(&s) = self.overrides.state_select.get(name) {
             attrs.state_select = s;
         }
-        let mut path = String::with_capacity(self.path.len() + 1 + name.len());
-        path.push_str(self.path);
-        path.push('.');
-        path.push_str(name);
-        let s = self.sink.new_variable(path, attrs);
+        let s = self.sink.new_variable_at(self.path, name, attrs);
         let e = self.sym_expr_here(s);
         self.locals.insert(name, e);
         e
