@@ -919,15 +919,7 @@ mod tests {
 
     #[test]
     fn every_domain_fits_in_place_and_port_vars_read_as_slices() {
-        for d in [
-            Domain::Gas,
-            Domain::Liquid,
-            Domain::Heat,
-            Domain::Shaft,
-            Domain::Electrical,
-            Domain::SignalIn,
-            Domain::SignalOut,
-        ] {
+        for d in Domain::ALL {
             assert!(d.variables().len() <= MAX_PORT_VARS, "{d}");
         }
         let mut v: PortVars<SymId> = (3..6).map(SymId).collect();
