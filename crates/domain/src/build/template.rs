@@ -472,8 +472,8 @@ impl Builder<'_> {
             // sweep's constants are made as it makes them, so the nodes stay the same.
             let d = self.sink.derivative(s).ok()?;
             let arena = self.sink.arena();
-            arena.one();
             arena.zero();
+            arena.one();
             return Some(d);
         }
         syms.clear();
@@ -675,6 +675,24 @@ pub(super) mod tests {
                 assert_eq!(dump(&slow), dump(&first));
                 assert_eq!(dump(&slow), dump(&second));
             }
+        }
+    }
+
+    /// `der()` of a lone symbol as an instance's first use of the constants 0 and 1: the
+    /// replay's shortcut makes them in the order the general path does (same node ids).
+    #[test]
+    fn der_of_a_symbol_first_makes_the_constants_in_order() {
+        // `1 = 0` and `0 = 0` fold to the constants themselves, so their ids show in the dump.
+        for eqs in [
+            &["der(x) = y", "1 = 0", "0 = 0"][..],
+            &["der(k) = y", "der(x) = y", "1 = 0", "0 = 0"][..],
+        ] {
+            let (slow, rs) = build(true, true, false, eqs);
+            let (first, r1) = build(false, true, false, eqs);
+            let (second, r2) = build(false, true, false, eqs);
+            assert!(rs.is_ok() && r1 == rs && r2 == rs, "{rs:?}");
+            assert_eq!(dump(&slow), dump(&first), "{eqs:?}");
+            assert_eq!(dump(&slow), dump(&second), "{eqs:?}");
         }
     }
 
