@@ -15,7 +15,8 @@
 //! and codegen stages; instantiation (netlist to flat model) is the rest of the compile time.
 //! `load_compile_s` (netlist text to compiled model: `load` plus `t2t::compile`) is what the
 //! targets and the SUMMARY line judge; `total_s` adds the bench's own generation of the RON
-//! text. `cpu_s` is the CPU time of all threads of the child over the whole run.
+//! text. `cpu_s` is the CPU time of all threads of the child over the whole run; `minflt` its
+//! minor page faults from the netlist text on (each a first touch of a 4 KiB page).
 //! With `--split` the child calls [`t2t_compile::instantiate`] and [`t2t_compile::compile_flat`]
 //! itself and times instantiation directly (same work, no facade).
 
@@ -375,6 +376,14 @@ pub(crate) fn cpu_s() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// Minor page faults of this process so far (field 10 of `/proc/self/stat`): on the VMs these
+/// benchmarks run on, first-touch faults are a large part of a large compile's time.
+pub(crate) fn minor_faults() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &s[s.rfind(')')? + 1..];
+    rest.split_whitespace().nth(7)?.parse().ok()
+}
+
 /// One model and size in this process: prints its RESULT line.
 fn child(model: &str, n: usize, split: bool) -> Result<(), String> {
     let t_all = Instant::now();
@@ -382,6 +391,8 @@ fn child(model: &str, n: usize, split: bool) -> Result<(), String> {
     let t = Instant::now();
     let text = generate(model, n)?;
     let generate_s = t.elapsed().as_secs_f64();
+    // From the netlist text in memory on, like `load_compile_s`.
+    let faults0 = minor_faults();
     let t = Instant::now();
     let loaded = t2t::load_str(&format!("{model}_{n}.ron"), &text).map_err(|f| f.to_string())?;
     let load_s = t.elapsed().as_secs_f64();
@@ -434,9 +445,13 @@ fn child(model: &str, n: usize, split: bool) -> Result<(), String> {
     for (stage, k) in &stats.arena_nodes {
         let _ = write!(line, " nodes_{stage}={k}");
     }
+    let faults = match (faults0, minor_faults()) {
+        (Some(a), Some(b)) => (b - a).to_string(),
+        _ => "NaN".into(),
+    };
     let _ = write!(
         line,
-        " compile_s={compile_s:.3} cpu_s={cpu_total_s:.3} peak_mib={:.0} ron_mib={:.1} components={} flat_equations={} \
+        " compile_s={compile_s:.3} cpu_s={cpu_total_s:.3} minflt={faults} peak_mib={:.0} ron_mib={:.1} components={} flat_equations={} \
          solver_unknowns={} jacobian_nnz={}",
         peak_mib(),
         text.len() as f64 / (1024.0 * 1024.0),
