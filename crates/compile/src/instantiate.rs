@@ -1058,9 +1058,18 @@ impl Ctx<'_> {
             return true;
         }
         let names = &self.flat.model().names;
-        let known: Vec<&str> = (first_sym..names.len())
-            .filter_map(|i| names.get(i)?.strip_prefix(path)?.strip_prefix('.'))
-            .collect();
+        let local = |i: usize| names.get(i)?.strip_prefix(path)?.strip_prefix('.');
+        // Nearly always every name is known: look each one up by length and bytes first, and
+        // list the instance's names only for a miss (as the hint's candidates).
+        let is_known = |name: &str| {
+            let want = path.len() + 1 + name.len();
+            (first_sym..names.len())
+                .any(|i| names.get(i).is_some_and(|n| n.len() == want) && local(i) == Some(name))
+        };
+        if c.start.iter().all(|b| is_known(&b.name.value)) {
+            return true;
+        }
+        let known: Vec<&str> = (first_sym..names.len()).filter_map(local).collect();
         for b in &c.start {
             if !known.iter().any(|k| *k == b.name.value) {
                 let hint = nl::did_you_mean(&b.name.value, known.iter().copied())

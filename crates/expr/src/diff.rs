@@ -382,17 +382,27 @@ impl Arena {
         dtime: ExprId,
         sc: &mut Scratch,
     ) -> Result<ExprId, DiffError> {
-        let mut order = Vec::new();
+        let (mut order, mut d) = take_buffers();
         self.collect(&[e], sc, &mut order);
         sc.number(&order);
         let zero = self.zero();
-        let mut d: Vec<ExprId> = Vec::with_capacity(order.len());
+        d.reserve(order.len());
+        let mut result = Ok(zero);
         for &n in &order {
             let get = |x: ExprId| d[sc.pos_of(x)];
-            let dn = self.derivative_of_node(n, &get, seed, dtime, zero)?;
-            d.push(dn);
+            match self.derivative_of_node(n, &get, seed, dtime, zero) {
+                Ok(dn) => d.push(dn),
+                Err(err) => {
+                    result = Err(err);
+                    break;
+                }
+            }
         }
-        Ok(*d.last().expect("a root is reachable from itself"))
+        if result.is_ok() {
+            result = Ok(*d.last().expect("a root is reachable from itself"));
+        }
+        give_buffers(order, d);
+        result
     }
 
     /// The derivative of node `n`, given the derivatives `d(child)` of its children.
@@ -557,6 +567,33 @@ impl Arena {
         }
         total
     }
+}
+
+thread_local! {
+    /// Node-order and derivative buffers of [`Arena::derivative`], reused across calls: a model's
+    /// instantiation takes a time derivative for every `der()` of a compound expression (hundreds
+    /// of thousands), and two growing vectors per call were a large part of each. A pool, not a
+    /// single pair, so a derivative taken inside another (an external function's partial) gets
+    /// buffers of its own.
+    static DERIVATIVE_BUFFERS: std::cell::RefCell<Vec<(Vec<ExprId>, Vec<ExprId>)>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+fn take_buffers() -> (Vec<ExprId>, Vec<ExprId>) {
+    DERIVATIVE_BUFFERS
+        .with(|pool| pool.borrow_mut().pop())
+        .unwrap_or_default()
+}
+
+fn give_buffers(mut order: Vec<ExprId>, mut d: Vec<ExprId>) {
+    // Buffers of a huge derivative are dropped rather than kept for the life of the thread.
+    const KEEP: usize = 1 << 16;
+    if order.capacity() > KEEP || d.capacity() > KEEP {
+        return;
+    }
+    order.clear();
+    d.clear();
+    DERIVATIVE_BUFFERS.with(|pool| pool.borrow_mut().push((order, d)));
 }
 
 #[cfg(test)]
