@@ -80,28 +80,50 @@ pub(crate) fn connect(m: &mut FlatModel) -> Vec<CompileError> {
     if !errors.is_empty() {
         return errors;
     }
-    let mut groups: FxHashMap<usize, Vec<usize>> = FxHashMap::default();
-    let mut order = Vec::new();
     let mut out = Out {
         m,
         text: String::new(),
         no_component: Arc::from(""),
     };
+    // The sets' members grouped by a counting sort over their roots (one array, not a vector per
+    // set): set `g` is `members[start[g]..start[g + 1]]`, sets in the order of their first
+    // member, members ascending, as the unconnected ports are visited.
+    const NONE: u32 = u32::MAX;
+    let mut group_of_root = vec![NONE; n];
+    let mut group_of_port = vec![NONE; n];
+    let mut sizes: Vec<u32> = Vec::new();
     for (i, &connected) in in_any.iter().enumerate() {
         if connected {
             let r = uf.find(i);
-            let g = groups.entry(r).or_default();
-            if g.is_empty() {
-                order.push(r);
+            if group_of_root[r] == NONE {
+                group_of_root[r] = sizes.len() as u32;
+                sizes.push(0);
             }
-            g.push(i);
+            let g = group_of_root[r];
+            group_of_port[i] = g;
+            sizes[g as usize] += 1;
         } else {
             unconnected(&mut out, i, &mut errors);
         }
     }
-    for r in order {
-        let g = groups.remove(&r).unwrap_or_default();
-        connection_set(&mut out, &g, &mut errors);
+    drop(group_of_root);
+    let mut start = Vec::with_capacity(sizes.len() + 1);
+    let mut total = 0usize;
+    for &k in &sizes {
+        start.push(total);
+        total += k as usize;
+    }
+    start.push(total);
+    let mut fill = start.clone();
+    let mut members = vec![0usize; total];
+    for (i, &g) in group_of_port.iter().enumerate() {
+        if g != NONE {
+            members[fill[g as usize]] = i;
+            fill[g as usize] += 1;
+        }
+    }
+    for g in 0..sizes.len() {
+        connection_set(&mut out, &members[start[g]..start[g + 1]], &mut errors);
     }
     errors
 }
@@ -285,6 +307,17 @@ fn connection_set(o: &mut Out<'_>, g: &[usize], errors: &mut Vec<CompileError>) 
                     let Some(is) = o.m.ports[i].in_stream[k] else {
                         continue;
                     };
+                    // Two ports (nearly every set): the other one, without a list of them.
+                    if g.len() == 2 {
+                        let other = if g[0] == i { g[1] } else { g[0] };
+                        let b = o.m.ports[other].vars[k];
+                        let text = ConnectionText::InStream {
+                            port: i as u32,
+                            var: k as u8,
+                        };
+                        o.alias(is, Some(b), false, text);
+                        continue;
+                    }
                     let others: Vec<usize> = g.iter().copied().filter(|&j| j != i).collect();
                     if others.len() == 1 {
                         let b = o.m.ports[others[0]].vars[k];
