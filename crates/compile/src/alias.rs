@@ -659,13 +659,15 @@ pub fn eliminate_all(
         residuals = rewritten;
         kept = next_kept;
         // Compose: earlier replacements are rewritten in terms of this round's survivors.
-        let roots: Vec<ExprId> = eliminated
-            .iter()
-            .map(|&i| replacement[i].expect("eliminated symbols have a replacement"))
-            .collect();
-        let rewritten = m.arena.substitute_many(&roots, &mut lookup);
-        for (&i, e) in eliminated.iter().zip(rewritten) {
-            replacement[i] = Some(e);
+        if !eliminated.is_empty() {
+            let roots: Vec<ExprId> = eliminated
+                .iter()
+                .map(|&i| replacement[i].expect("eliminated symbols have a replacement"))
+                .collect();
+            let rewritten = m.arena.substitute_many(&roots, &mut lookup);
+            for (&i, e) in eliminated.iter().zip(rewritten) {
+                replacement[i] = Some(e);
+            }
         }
         for &(s, e) in &r.bindings {
             if replacement[s.0 as usize].is_none() {

@@ -1109,22 +1109,28 @@ impl Arena {
     }
 
     /// [`Arena::substitute`] for several roots sharing one traversal.
+    ///
+    /// The nodes below the roots are rebuilt in ascending id order (children first), so the
+    /// nodes it makes, and their ids, depend only on the set of nodes reachable from the roots.
     pub fn substitute_many(
         &mut self,
         roots: &[ExprId],
         map: &mut dyn FnMut(SymId) -> Option<ExprId>,
     ) -> Vec<ExprId> {
         let mut sc = self.scratch.take_mut();
-        let mut order = Vec::new();
+        let mut order = std::mem::take(&mut sc.order);
+        order.clear();
         self.collect(roots, &mut sc, &mut order);
-        sc.number(&order);
-        // new[i]: the replacement of order[i] (itself when unchanged). Children precede parents,
-        // so every child's replacement is known when its parent is rebuilt.
-        let mut new: Vec<ExprId> = Vec::with_capacity(order.len());
+        // The replacement of each visited node is written over its slot of `sc.pos` (by node id,
+        // not by position in `order`): one read per operand instead of a position lookup and a
+        // read of a table parallel to `order`. Nodes made below are never operands of visited
+        // nodes, so the table needs no room for them.
+        sc.reserve_pos(self.nodes.len());
         let mut argbuf: Vec<ExprId> = Vec::new();
         for &e in &order {
-            let node = self.node(e);
-            let get = |x: ExprId| new[sc.pos_of(x)];
+            let node = self.nodes[e.index()];
+            let repl = &sc.pos;
+            let get = |x: ExprId| ExprId(repl[x.index()]);
             let replaced = match node {
                 Node::Const(_) | Node::Time => e,
                 Node::Sym(s) => map(s).unwrap_or(e),
@@ -1163,7 +1169,7 @@ impl Arena {
                 Node::Call { func, start, len } => {
                     let args = &self.args[start as usize..(start + len) as usize];
                     argbuf.clear();
-                    argbuf.extend(args.iter().map(|&x| new[sc.pos_of(x)]));
+                    argbuf.extend(args.iter().map(|&x| get(x)));
                     if argbuf[..] == *args {
                         e
                     } else {
@@ -1171,9 +1177,10 @@ impl Arena {
                     }
                 }
             };
-            new.push(replaced);
+            sc.pos[e.index()] = replaced.0;
         }
-        let out = roots.iter().map(|&r| new[sc.pos_of(r)]).collect();
+        let out = roots.iter().map(|&r| ExprId(sc.pos[r.index()])).collect();
+        sc.order = order;
         self.scratch.give_mut(sc);
         out
     }

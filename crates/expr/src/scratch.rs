@@ -26,6 +26,8 @@ pub(crate) struct Scratch {
     pub(crate) pos: Vec<u32>,
     /// DFS stack.
     pub(crate) stack: Vec<ExprId>,
+    /// A node list reused by traversals that need one in order (substitution).
+    pub(crate) order: Vec<ExprId>,
 }
 
 impl Scratch {
@@ -84,11 +86,17 @@ impl Scratch {
     /// Records the position of every node of `order` in `pos`, so that [`Scratch::pos_of`] maps a
     /// node to its index (dense per-traversal maps are then `Vec`s parallel to `order`).
     pub(crate) fn number(&mut self, order: &[ExprId]) {
-        if self.pos.len() < self.stamp.len() {
-            self.pos.resize(self.stamp.len(), 0);
-        }
+        self.reserve_pos(self.stamp.len());
         for (i, &e) in order.iter().enumerate() {
             self.pos[e.index()] = i as u32;
+        }
+    }
+
+    /// Makes `pos` hold at least `n` entries (its contents only mean something for the nodes
+    /// of the current traversal; substitution stores each node's replacement there).
+    pub(crate) fn reserve_pos(&mut self, n: usize) {
+        if self.pos.len() < n {
+            self.pos.resize(n.max(self.stamp.len()), 0);
         }
     }
 
