@@ -1,6 +1,7 @@
 //! Conversion of the spanned value tree into the typed schema, with local checks.
 
 use crate::diag::{codes, did_you_mean, Code, Diagnostic};
+use crate::fast::{self, Scratch};
 use crate::schema::*;
 use crate::span::{FileId, Span, Spanned};
 use crate::syntax::{Opening, SField, SKind, SVal, Sink};
@@ -1480,6 +1481,13 @@ pub(crate) struct ModelSink<'c, 'a, 't> {
     seen_connections: bool,
     /// Span of the first occurrence of each component name.
     keys: FxHashMap<Cow<'t, str>, Span>,
+    /// Whether entries of the common shape are converted straight from the text (see
+    /// [`crate::fast`]); tests turn it off to compare.
+    fast: bool,
+    scratch: Scratch,
+    /// Entries and items converted straight from the text.
+    #[cfg(test)]
+    pub fast_hits: usize,
 }
 
 impl<'c, 'a, 't> ModelSink<'c, 'a, 't> {
@@ -1493,7 +1501,18 @@ impl<'c, 'a, 't> ModelSink<'c, 'a, 't> {
             seen_components: false,
             seen_connections: false,
             keys: FxHashMap::default(),
+            fast: true,
+            scratch: Scratch::default(),
+            #[cfg(test)]
+            fast_hits: 0,
         }
+    }
+
+    /// Turns the conversion straight from the text off (for tests comparing it).
+    #[cfg(test)]
+    pub fn without_fast_path(mut self) -> Self {
+        self.fast = false;
+        self
     }
 
     /// The streamed part of the model, for [`Ctx::model`].
@@ -1533,6 +1552,45 @@ impl<'t> Sink<'t> for ModelSink<'_, '_, 't> {
         if self.streaming == Some(Streamed::Connections) {
             self.ctx.connection_set(&mut self.model, item);
         }
+    }
+
+    fn fast_entry(&mut self, key: SVal<'t>, pos: usize) -> Result<usize, SVal<'t>> {
+        // `entry` would check the key (duplicates) and its identifier, then convert the value:
+        // the value is converted first here, which is the same when that emits nothing.
+        let ok = self.fast
+            && self.streaming == Some(Streamed::Components)
+            && matches!(&key.kind, SKind::Str(k) if is_identifier(k));
+        let Some((mut c, end)) = ok
+            .then(|| fast::component(self.ctx.src, self.ctx.file, pos, &mut self.scratch))
+            .flatten()
+        else {
+            return Err(key);
+        };
+        if let Some(k) = self
+            .ctx
+            .streamed_key(&mut self.keys, key, "`components`", "")
+        {
+            c.name = k;
+            self.model.components.push(c);
+        }
+        #[cfg(test)]
+        {
+            self.fast_hits += 1;
+        }
+        Ok(end)
+    }
+
+    fn fast_item(&mut self, pos: usize) -> Option<usize> {
+        if !self.fast || self.streaming != Some(Streamed::Connections) {
+            return None;
+        }
+        let (c, end) = fast::connection(self.ctx.src, self.ctx.file, pos, &mut self.scratch)?;
+        self.model.connections.push(c);
+        #[cfg(test)]
+        {
+            self.fast_hits += 1;
+        }
+        Some(end)
     }
 }
 

@@ -28,6 +28,7 @@
 
 mod convert;
 mod diag;
+mod fast;
 mod load;
 mod schema;
 mod span;

@@ -710,6 +710,345 @@ mod tests {
         }
     }
 
+    /// Everything loading `text` gives (syntax result, plainness, model, sorted diagnostics),
+    /// with or without the conversion straight from the text.
+    fn outcome(text: &str, fast: bool) -> String {
+        outcome_hits(text, fast).0
+    }
+
+    /// [`outcome`] and how many entries took the fast path.
+    fn outcome_hits(text: &str, fast: bool) -> (String, usize) {
+        let id = FileId(0);
+        let mut ctx = Ctx {
+            src: text,
+            file: id,
+            prefix: String::new(),
+            diags: Vec::new(),
+            bad_conns: Vec::new(),
+        };
+        let mut sink = ModelSink::new(&mut ctx);
+        if !fast {
+            sink = sink.without_fast_path();
+        }
+        let parsed = syntax::parse_with(text, id, Some(&mut sink));
+        let hits = sink.fast_hits;
+        let partial = sink.into_model();
+        let out = match parsed {
+            Err(e) => format!("{e:?}"),
+            Ok(p) => {
+                let m = ctx.model(&p.value, partial);
+                let mut diags = std::mem::take(&mut ctx.diags);
+                diags.sort_by_key(|d| (d.primary.file, d.primary.start));
+                let caps: Vec<_> = m
+                    .components
+                    .iter()
+                    .map(|c| (c.params.capacity(), c.start.capacity(), c.fixed.capacity()))
+                    .chain(m.connections.iter().map(|c| (c.paths.capacity(), 0, 0)))
+                    .collect();
+                format!("plain: {}\n{m:#?}\n{diags:#?}\n{caps:?}", p.plain)
+            }
+        };
+        (out, hits)
+    }
+
+    /// xorshift64*: a deterministic generator for the randomized tests.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        }
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() % n as u64) as usize
+        }
+        fn pick<'s>(&mut self, xs: &[&'s str]) -> &'s str {
+            xs[self.below(xs.len())]
+        }
+    }
+
+    /// A random model in the style of the generated ones, with the odd unusual or wrong entry.
+    fn generated_like(r: &mut Rng) -> String {
+        const WS: &[&str] = &[
+            "", " ", " ", "\n  ", "\t", "\r\n", "\u{a0}", "/* c */", "// c\n",
+        ];
+        const KEYS: &[&str] = &[
+            "\"P1\"",
+            "\"O2\"",
+            "\"P1\"",
+            "\"src\"",
+            "\"a b\"",
+            "\"1x\"",
+            "\"Q\\u{41}\"",
+            "x",
+            "3",
+            "\"\"",
+        ];
+        const VALUES: &[&str] = &[
+            "1e-4",
+            "0.8",
+            "199990.0",
+            "300.0",
+            "-2",
+            "10",
+            "1e400",
+            "123456789012345678901",
+            "+1",
+            ".5",
+            "1.",
+            "0x1F",
+            "inf",
+            "-inf",
+            "NaN",
+            "true",
+            "false",
+            "\"R*C\"",
+            "\"a\\nb\"",
+            "\"\u{e9}\"",
+            "[1, 2]",
+            "Some(1.0)",
+            "None",
+            "x",
+            "1_000",
+            "2.5E+3",
+            "-0.0",
+        ];
+        const PKEYS: &[&str] = &[
+            "\"A\"",
+            "\"Cd\"",
+            "\"p\"",
+            "\"T\"",
+            "\"p_start\"",
+            "\"a.b\"",
+            "\"1a\"",
+            "A",
+        ];
+        const FIELDS: &[&str] = &[
+            "type",
+            "params",
+            "start",
+            "fixed",
+            "doc",
+            "file",
+            "state_select",
+            "typ",
+            "r#type",
+        ];
+        const PATHS: &[&str] = &[
+            "\"P1.outlet\"",
+            "\"O2.a\"",
+            "\"src.port\"",
+            "\"P1\"",
+            "\"Z.p\"",
+            "\"P1..p\"",
+            "\"P1[2].x\"",
+            "\"O2.a\"",
+            "\"\"",
+            "\"a\\u{2e}b\"",
+            "1",
+            "None",
+        ];
+        let ws = |r: &mut Rng| if r.below(3) == 0 { r.pick(WS) } else { " " };
+        let map = |r: &mut Rng, out: &mut String| {
+            out.push('{');
+            for i in 0..r.below(4) {
+                if i > 0 {
+                    out.push(',');
+                }
+                out.push_str(ws(r));
+                out.push_str(r.pick(PKEYS));
+                out.push_str(ws(r));
+                out.push(':');
+                out.push_str(ws(r));
+                out.push_str(r.pick(VALUES));
+            }
+            if r.below(4) == 0 {
+                out.push(',');
+            }
+            out.push_str(ws(r));
+            out.push('}');
+        };
+        let mut s = String::from("Model(\n    components: {\n");
+        for _ in 0..1 + r.below(8) {
+            if r.below(2) == 0 {
+                // A usual entry, with usual variations.
+                let k = r.below(20);
+                let v = r.pick(&["1e-4", "0.8", "-2", "300.0", "true", "\"x\"", "7"]);
+                s.push_str(&format!("\"C{k}\":{}(type: \"T{}\"", ws(r), k % 3));
+                if r.below(2) == 0 {
+                    s.push_str(&format!(", params: {{ \"a\": {v},{}\"b{k}\":{v} }}", ws(r)));
+                }
+                let fixed = r.below(3);
+                if fixed > 0 || r.below(2) == 0 {
+                    s.push_str(&format!(", start: {{ \"p\": {v}, \"T\":{}{v} }}", ws(r)));
+                }
+                match fixed {
+                    1 => s.push_str(", fixed: [\"p\",\"T\"]"),
+                    2 => s.push_str(&format!(", fixed: [{}\"T\",]", ws(r))),
+                    _ => {}
+                }
+                if r.below(4) == 0 {
+                    s.push_str(", doc: \"d\"");
+                }
+                s.push_str(r.pick(&["),\n", ",),\n", " )\n,"]));
+                continue;
+            }
+            s.push_str(r.pick(KEYS));
+            s.push_str(ws(r));
+            s.push(':');
+            s.push_str(ws(r));
+            s.push('(');
+            for i in 0..r.below(6) {
+                if i > 0 {
+                    s.push(',');
+                }
+                s.push_str(ws(r));
+                let f = if i == 0 && r.below(3) > 0 {
+                    "type"
+                } else {
+                    r.pick(FIELDS)
+                };
+                s.push_str(f);
+                s.push_str(ws(r));
+                s.push(':');
+                s.push_str(ws(r));
+                match (f, r.below(8)) {
+                    (_, 0) => s.push_str(r.pick(VALUES)),
+                    ("params" | "start" | "state_select", _) => map(r, &mut s),
+                    ("fixed", _) => {
+                        s.push('[');
+                        for j in 0..r.below(3) {
+                            if j > 0 {
+                                s.push(',');
+                            }
+                            s.push_str(r.pick(PKEYS));
+                        }
+                        s.push(']');
+                    }
+                    _ => s.push_str(r.pick(&[
+                        "\"GasPlenum\"",
+                        "\"T\"",
+                        "\"x.ron\"",
+                        "\"prefer\"",
+                        "\"d\\\"q\"",
+                    ])),
+                }
+            }
+            if r.below(4) == 0 {
+                s.push(',');
+            }
+            s.push_str(ws(r));
+            s.push_str("),\n");
+        }
+        s.push_str("    },\n    connections: [\n");
+        for _ in 0..r.below(6) {
+            if r.below(2) == 0 {
+                let (a, b) = (r.below(20), r.below(20));
+                s.push_str(&format!("[\"C{a}.p\",{}\"C{b}.n\"],\n", ws(r)));
+                continue;
+            }
+            s.push('[');
+            for j in 0..r.below(4) {
+                if j > 0 {
+                    s.push(',');
+                }
+                s.push_str(ws(r));
+                s.push_str(r.pick(PATHS));
+            }
+            if r.below(4) == 0 {
+                s.push(',');
+            }
+            s.push_str(ws(r));
+            s.push_str("],\n");
+        }
+        s.push_str("    ],\n)\n");
+        s
+    }
+
+    /// Small random edits: deletions, duplications and insertions of syntax pieces.
+    fn mutate(r: &mut Rng, s: &str) -> String {
+        const PIECES: &[&str] = &[
+            "(", ")", "[", "]", "{", "}", ":", ",", "\"", "\\", "-", ".", "e", "_", "1", "a", " ",
+            "\n", "type", "params", "\u{e9}", "/*", "#",
+        ];
+        let mut c: Vec<char> = s.chars().collect();
+        for _ in 0..1 + r.below(3) {
+            let at = r.below(c.len() + 1);
+            match r.below(3) {
+                0 if at < c.len() => {
+                    c.remove(at);
+                }
+                1 if at < c.len() => {
+                    let ch = c[at];
+                    c.insert(at, ch);
+                }
+                _ => {
+                    for (k, ch) in r.pick(PIECES).chars().enumerate() {
+                        c.insert(at + k, ch);
+                    }
+                }
+            }
+        }
+        c.into_iter().collect()
+    }
+
+    /// Converting the common entries straight from the text changes nothing: not the syntax
+    /// error, the plainness, the model (spans, capacities included) nor the diagnostics.
+    #[test]
+    fn fast_path_changes_nothing() {
+        let mut r = Rng(0x9E37_79B9_7F4A_7C15);
+        let (mut parsed, mut fast_hits) = (0, 0);
+        for i in 0..6_000 {
+            let mut text = generated_like(&mut r);
+            if i % 2 == 1 {
+                text = mutate(&mut r, &text);
+            }
+            let (fast, hits) = outcome_hits(&text, true);
+            assert_eq!(fast, outcome(&text, false), "{text}");
+            parsed += usize::from(fast.starts_with("plain"));
+            fast_hits += hits;
+        }
+        // Both paths must be exercised: most random entries are unusual, many are not.
+        assert!(parsed > 1_000 && fast_hits > 10_000, "{parsed} {fast_hits}");
+        for (model, entries) in [(GAS, 9), (THERMAL, 5)] {
+            let (fast, hits) = outcome_hits(model, true);
+            assert_eq!(fast, outcome(model, false));
+            assert_eq!(hits, entries, "every entry takes the fast path");
+        }
+    }
+
+    /// Entries as the benchmark generator writes them.
+    const GAS: &str = r#"Model(
+    doc: "gas_chain with 2 nodes (t2t-bench)",
+    components: {
+        "src": (type: "GasBoundaryPT", params: { "p": 2e5, "T": 300.0 }),
+        "sink": (type: "GasBoundaryPT", params: { "p": 1e5, "T": 300.0 }),
+        "O0": (type: "GasOrifice", params: { "A": 1e-4, "Cd": 0.8 }),
+        "P0": (type: "GasPlenum", params: { "V": 0.01, "p_start": 183333.3, "T_start": 300.0 }, start: { "p": 183333.3, "T": 300.0 }, fixed: ["p", "T"]),
+        "O1": (type: "GasOrifice", params: { "A": 1e-4, "Cd": 0.8 }),
+    },
+    connections: [
+        ["src.port", "O0.a"],
+        ["O0.b", "P0.inlet"],
+        ["P0.outlet", "O1.a"],
+        ["O1.b", "sink.port"],
+    ],
+)
+"#;
+    const THERMAL: &str = r#"Model(
+    components: {
+        "B": (type: "FixedTemperature", params: { "T": 300.0 }),
+        "M0": (type: "ThermalMass", params: { "C": 1000.0 }, start: { "T": 350.0 }, fixed: ["T"]),
+        "K0": (type: "ThermalConductor", params: { "G": 10.0 }),
+    },
+    connections: [
+        ["B.port", "K0.a"],
+        ["K0.b", "M0.port"],
+    ],
+)
+"#;
+
     #[test]
     fn connection_paths_know_their_component() {
         let text = r#"Model(

@@ -123,6 +123,20 @@ pub(crate) trait Sink<'a> {
     fn entry(&mut self, key: SVal<'a>, value: &SVal<'a>);
     /// One item of the streamed list (the parser reuses its vectors afterwards).
     fn item(&mut self, item: &SVal<'a>);
+    /// Offers the value of the streamed map's entry with key `key`, which starts at byte `pos`
+    /// of the text, to be taken straight from the text: `Ok(end)` if the sink took the whole
+    /// entry (the text up to `end` is a value this parser accepts without making the file not
+    /// plain, and the sink did what [`Sink::entry`] would have done with it), else `Err(key)`
+    /// without any effect, and the value is parsed as usual.
+    fn fast_entry(&mut self, key: SVal<'a>, pos: usize) -> Result<usize, SVal<'a>> {
+        let _ = pos;
+        Err(key)
+    }
+    /// [`Sink::fast_entry`] for an item of the streamed list starting at `pos`.
+    fn fast_item(&mut self, pos: usize) -> Option<usize> {
+        let _ = pos;
+        None
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -223,6 +237,21 @@ fn is_plain_number(s: &str) -> bool {
         integer = false;
     }
     i == b.len() && (!integer || int <= 18)
+}
+
+/// The number literal at byte `pos` of `src` and the offset after it, if the lexer reads it on
+/// its fast path ([`Lexer::decimal`]) and it keeps the file plain; `None` otherwise.
+pub(crate) fn plain_decimal(src: &str, pos: usize) -> Option<(f64, usize)> {
+    let mut lex = Lexer {
+        src,
+        pos,
+        file: FileId(0),
+        plain: true,
+    };
+    match lex.decimal(pos)? {
+        (Tok::Num(v), _) if lex.plain => Some((v, lex.pos)),
+        _ => None,
+    }
 }
 
 /// Exact powers of ten as doubles (`10^22` is the largest).
@@ -800,6 +829,17 @@ impl<'a> Parser<'a, '_> {
         ))
     }
 
+    /// Continues after a value the sink took from the text (see [`Sink::fast_entry`]), which
+    /// ends at `end`: as if its tokens had been consumed one by one.
+    fn resume(&mut self, end: usize) -> PResult<()> {
+        self.lex.pos = end;
+        let (tok, span) = self.lex.next()?;
+        self.tok = tok;
+        self.span = span;
+        self.prev_end = end;
+        Ok(())
+    }
+
     fn unexpected(&self, expected: &str) -> Box<SyntaxError> {
         let mut help = None;
         if expected.starts_with("`,`")
@@ -989,11 +1029,21 @@ impl<'a> Parser<'a, '_> {
                     self.lex.plain = false;
                 }
                 self.expect(Tok::Colon, "`:` after map key")?;
-                let mut v = self.value(depth + 1)?;
-                if let Some(sink) = self.sink.as_mut() {
-                    sink.entry(k, &v);
+                let at = self.span.start;
+                let fast = match self.sink.as_mut() {
+                    Some(sink) => sink.fast_entry(k, at),
+                    None => Err(k),
+                };
+                match fast {
+                    Ok(end) => self.resume(end)?,
+                    Err(k) => {
+                        let mut v = self.value(depth + 1)?;
+                        if let Some(sink) = self.sink.as_mut() {
+                            sink.entry(k, &v);
+                        }
+                        self.pool.recycle(&mut v.kind);
+                    }
                 }
-                self.pool.recycle(&mut v.kind);
                 if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
                 } else if !matches!(self.tok, Tok::RBrace) {
@@ -1003,11 +1053,16 @@ impl<'a> Parser<'a, '_> {
             SKind::Map(Vec::new())
         } else {
             while !matches!(self.tok, Tok::RBracket) {
-                let mut item = self.value(depth + 1)?;
-                if let Some(sink) = self.sink.as_mut() {
-                    sink.item(&item);
+                let at = self.span.start;
+                if let Some(end) = self.sink.as_mut().and_then(|sink| sink.fast_item(at)) {
+                    self.resume(end)?;
+                } else {
+                    let mut item = self.value(depth + 1)?;
+                    if let Some(sink) = self.sink.as_mut() {
+                        sink.item(&item);
+                    }
+                    self.pool.recycle(&mut item.kind);
                 }
-                self.pool.recycle(&mut item.kind);
                 if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
                 } else if !matches!(self.tok, Tok::RBracket) {
