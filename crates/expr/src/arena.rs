@@ -1035,11 +1035,42 @@ impl Arena {
         self.start_traversal(roots, sc);
         let start = out.len();
         let (mut lo, mut hi) = (u32::MAX, 0);
-        while let Some(e) = sc.stack.pop() {
+        // The marking loop written out over the scratch's fields (rather than through
+        // `push_children`): it is the inner loop of every substitution, and with the stamps,
+        // epoch and nodes in locals each operand costs a compare, a store and a push.
+        let epoch = sc.epoch;
+        let stamp = &mut sc.stamp[..];
+        let stack = &mut sc.stack;
+        let nodes = &self.nodes[..];
+        let mut mark = |c: ExprId, stack: &mut Vec<ExprId>| {
+            let s = &mut stamp[c.index()];
+            if *s != epoch {
+                *s = epoch;
+                stack.push(c);
+            }
+        };
+        while let Some(e) = stack.pop() {
             out.push(e);
             lo = lo.min(e.0);
             hi = hi.max(e.0);
-            self.push_children(e, sc);
+            match nodes[e.index()] {
+                Node::Const(_) | Node::Sym(_) | Node::Time => {}
+                Node::Unary(_, a) => mark(a, stack),
+                Node::Binary(_, a, b) | Node::Rel { a, b, .. } => {
+                    mark(a, stack);
+                    mark(b, stack);
+                }
+                Node::If(c, a, b) => {
+                    mark(c, stack);
+                    mark(a, stack);
+                    mark(b, stack);
+                }
+                Node::Call { start, len, .. } => {
+                    for &c in &self.args[start as usize..(start + len) as usize] {
+                        mark(c, stack);
+                    }
+                }
+            }
         }
         if out.len() > start {
             sc.sort_marked(&mut out[start..], lo, hi);

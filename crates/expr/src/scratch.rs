@@ -18,9 +18,9 @@ use crate::arena::ExprId;
 #[derive(Default, Debug)]
 pub(crate) struct Scratch {
     /// Current traversal number; `stamp[n] == epoch` means node `n` is marked.
-    epoch: u32,
+    pub(crate) epoch: u32,
     /// Per node: the epoch of the last traversal that marked it.
-    stamp: Vec<u32>,
+    pub(crate) stamp: Vec<u32>,
     /// Per marked node: its position in the traversal's output order (valid after
     /// [`Scratch::number`]).
     pub(crate) pos: Vec<u32>,
