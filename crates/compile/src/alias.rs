@@ -63,6 +63,15 @@ impl SignedUnionFind {
         (root, f64::from(s))
     }
     fn find_signed(&mut self, x: usize) -> (usize, i8) {
+        // Most symbols are roots or point straight at theirs (paths are compressed): answer
+        // those without the walks below.
+        let p = self.parent[x] as usize;
+        if p == x {
+            return (x, 1);
+        }
+        if self.parent[p] as usize == p {
+            return (p, self.sign[x]);
+        }
         let mut cur = x;
         let mut s: i8 = 1;
         while self.parent[cur] as usize != cur {
@@ -206,7 +215,7 @@ impl Known {
     }
 
     /// Post-order over the not yet classified nodes below `e` (iterative: expressions can be
-    /// deep).
+    /// deep), stopping at the first node found not known.
     fn compute(&mut self, m: &FlatModel, e: ExprId) {
         self.fill_roles(m);
         let role = &self.role;
@@ -227,7 +236,21 @@ impl Known {
                 _ => None,
             };
             match known {
-                Some(k) => state[x.index()] = if k { 1 } else { 2 },
+                Some(true) => state[x.index()] = 1,
+                Some(false) => {
+                    // One operand that is not known settles `e`: the expanded entries left on
+                    // the stack are exactly the path from `e` down to `x`, all not known. The
+                    // other nodes stay unclassified (their subtrees are not walked for nothing;
+                    // the known ones finished so far keep their mark).
+                    state[x.index()] = 2;
+                    for &(y, expanded) in stack.iter() {
+                        if expanded {
+                            state[y.index()] = 2;
+                        }
+                    }
+                    stack.clear();
+                    return;
+                }
                 None => {
                     stack.push((x, true));
                     for c in node.children(&m.arena) {
