@@ -339,13 +339,8 @@ pub fn generate(
         let (second, first, rest, columns) = std::thread::scope(|scope| {
             let residual = &residual;
             let second = scope.spawn(move || {
-                if split {
-                    residual
-                        .restricted(rows / 2..rows)
-                        .into_jacobian(&mut |sl| key(sl))
-                } else {
-                    residual.jacobian(&mut |sl| key(sl))
-                }
+                let half = if split { rows / 2 } else { 0 };
+                residual.jacobian_rows(half..rows, &mut |sl| key(sl))
             });
             let rest = [
                 compile(&indicator_exprs),
@@ -355,11 +350,7 @@ pub fn generate(
             ];
             // What does not need the Jacobian, while it is still being derived.
             let columns = Columns::of(&flat, &dae);
-            let first = split.then(|| {
-                residual
-                    .restricted(0..rows / 2)
-                    .into_jacobian(&mut |sl| key(sl))
-            });
+            let first = split.then(|| residual.jacobian_rows(0..rows / 2, &mut |sl| key(sl)));
             (second.join(), first, rest, columns)
         });
         let mut second = second

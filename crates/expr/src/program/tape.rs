@@ -43,15 +43,244 @@ struct Emitter {
     max_args: usize,
     /// Registers of constants made so far, by bit pattern (few distinct values: 1, -1, 2, ...).
     consts: Vec<(u64, u32)>,
+    /// The instructions below this are the original program's (the values), the others
+    /// compute partials.
+    n_orig: u32,
+    /// Whether a partial instruction may have been made that nothing reads (a difference of
+    /// equal partials, a `min`/`max` branch test both branches of which have the same partial):
+    /// then a full dead-code pass runs at the end.
+    maybe_dead: bool,
 }
 
 impl Emitter {
+    /// The program computing `outputs`, when every partial instruction is read: without the
+    /// value instructions (those below `n_orig`) that no partial or output reads, directly or
+    /// through other values; the partials move down after the kept values. `n_orig_extra`
+    /// extra words belong to the values; `new_of` is an empty buffer to reuse.
+    fn finish(
+        mut self,
+        mut outputs: Vec<u32>,
+        n_orig_extra: usize,
+        mut new_of: Vec<u32>,
+    ) -> Program {
+        let n_orig = self.n_orig as usize;
+        // `new_of[i] == 0`: value `i` is not read (yet); later its new register.
+        new_of.resize(n_orig, 0);
+        {
+            let mut mark = |r: u32| {
+                if let Some(m) = new_of.get_mut(r as usize) {
+                    *m = 1;
+                }
+            };
+            let mut x = n_orig_extra;
+            for ins in &self.instrs[n_orig..] {
+                match ins.op {
+                    Op::Const | Op::Load(_) | Op::Time => {}
+                    Op::Unary(_) => mark(ins.a),
+                    Op::Binary(_) => {
+                        mark(ins.a);
+                        mark(ins.b);
+                    }
+                    Op::Rel(_) => {
+                        mark(ins.a);
+                        mark(ins.b);
+                        x += 1;
+                    }
+                    Op::Select => {
+                        mark(ins.a);
+                        mark(ins.b);
+                        mark(self.extra[x]);
+                        x += 1;
+                    }
+                    Op::Call => {
+                        for &r in &self.call_args[ins.a as usize..(ins.a + ins.b) as usize] {
+                            mark(r);
+                        }
+                        x += 1;
+                    }
+                }
+            }
+            for &o in &outputs {
+                mark(o);
+            }
+        }
+        // Values read by read values are read (operands have smaller indices).
+        let mut x = n_orig_extra;
+        for i in (0..n_orig).rev() {
+            let Instr { op, a, b } = self.instrs[i];
+            let extra = if has_extra(op) {
+                x -= 1;
+                self.extra[x]
+            } else {
+                0
+            };
+            if new_of[i] == 0 {
+                continue;
+            }
+            match op {
+                Op::Const | Op::Load(_) | Op::Time => {}
+                Op::Unary(_) => new_of[a as usize] = 1,
+                Op::Binary(_) | Op::Rel(_) => {
+                    new_of[a as usize] = 1;
+                    new_of[b as usize] = 1;
+                }
+                Op::Select => {
+                    new_of[a as usize] = 1;
+                    new_of[b as usize] = 1;
+                    new_of[extra as usize] = 1;
+                }
+                Op::Call => {
+                    for &r in &self.call_args[a as usize..(a + b) as usize] {
+                        new_of[r as usize] = 1;
+                    }
+                }
+            }
+        }
+        // The read values, compacted in place (a kept one only moves down).
+        let mut call_args = Vec::new();
+        let mut max_args = 0;
+        let (mut k, mut xk, mut x) = (0usize, 0usize, 0usize);
+        for i in 0..n_orig {
+            let Instr { op, a, b } = self.instrs[i];
+            let extra = if has_extra(op) {
+                x += 1;
+                self.extra[x - 1]
+            } else {
+                0
+            };
+            if new_of[i] == 0 {
+                continue;
+            }
+            let r = |v: u32| new_of[v as usize];
+            let ins = match op {
+                Op::Const | Op::Load(_) | Op::Time => Instr::new(op, a, b),
+                Op::Unary(_) => Instr::new(op, r(a), 0),
+                Op::Binary(_) => Instr::new(op, r(a), r(b)),
+                Op::Rel(_) => {
+                    self.extra[xk] = extra;
+                    xk += 1;
+                    Instr::new(op, r(a), r(b))
+                }
+                Op::Select => {
+                    self.extra[xk] = r(extra);
+                    xk += 1;
+                    Instr::new(op, r(a), r(b))
+                }
+                Op::Call => {
+                    let start = call_args.len() as u32;
+                    call_args.extend(
+                        self.call_args[a as usize..(a + b) as usize]
+                            .iter()
+                            .map(|&v| r(v)),
+                    );
+                    max_args = max_args.max(b as usize);
+                    self.extra[xk] = extra;
+                    xk += 1;
+                    Instr::new(op, start, b)
+                }
+            };
+            new_of[i] = k as u32;
+            self.instrs[k] = ins;
+            k += 1;
+        }
+        // Every partial is kept: a register at or above `n_orig` moves down by `shift`. They are
+        // renumbered where they are, then moved down in one copy.
+        let shift = (n_orig - k) as u32;
+        let r = |v: u32| match new_of.get(v as usize) {
+            Some(&n) => n,
+            None => v - shift,
+        };
+        let mut x = n_orig_extra;
+        for ins in &mut self.instrs[n_orig..] {
+            match ins.op {
+                Op::Const | Op::Load(_) | Op::Time => {}
+                Op::Unary(_) => ins.a = r(ins.a),
+                Op::Binary(_) => {
+                    ins.a = r(ins.a);
+                    ins.b = r(ins.b);
+                }
+                Op::Rel(_) => {
+                    ins.a = r(ins.a);
+                    ins.b = r(ins.b);
+                    x += 1;
+                }
+                Op::Select => {
+                    ins.a = r(ins.a);
+                    ins.b = r(ins.b);
+                    self.extra[x] = r(self.extra[x]);
+                    x += 1;
+                }
+                Op::Call => {
+                    let start = call_args.len() as u32;
+                    call_args.extend(
+                        self.call_args[ins.a as usize..(ins.a + ins.b) as usize]
+                            .iter()
+                            .map(|&v| r(v)),
+                    );
+                    max_args = max_args.max(ins.b as usize);
+                    ins.a = start;
+                    x += 1;
+                }
+            }
+        }
+        for o in &mut outputs {
+            *o = r(*o);
+        }
+        self.instrs.drain(k..n_orig);
+        self.instrs.shrink_to_fit();
+        self.extra.drain(xk..n_orig_extra);
+        self.extra.shrink_to_fit();
+        // Functions stay as they are: indices in `extra` keep pointing at them.
+        Program {
+            instrs: self.instrs,
+            extra: self.extra,
+            outputs,
+            call_args,
+            funcs: self.funcs,
+            max_args,
+        }
+    }
+}
+
+/// A set of instruction indices as a bitset.
+struct Bits(Vec<u64>);
+
+impl Bits {
+    fn new(n: usize) -> Self {
+        Bits(vec![0; n.div_ceil(64)])
+    }
+
+    #[inline]
+    fn set(&mut self, i: u32) {
+        self.0[i as usize / 64] |= 1 << (i % 64);
+    }
+
+    #[inline]
+    fn get(&self, i: u32) -> bool {
+        (self.0[i as usize / 64] >> (i % 64)) & 1 != 0
+    }
+}
+
+/// A mark of [`Program::row_marks`]: an output reads the instruction.
+const LIVE: u32 = 1;
+/// A mark of [`Program::row_marks`]: an output reads the instruction's gradient.
+const GRAD: u32 = 2;
+
+/// Whether an instruction kind has a word in [`Program::extra`].
+#[inline]
+fn has_extra(op: Op) -> bool {
+    matches!(op, Op::Rel(_) | Op::Select | Op::Call)
+}
+
+impl Emitter {
+    #[inline]
     fn push(&mut self, op: Op, a: u32, b: u32) -> u32 {
         let r = self.instrs.len() as u32;
         self.instrs.push(Instr::new(op, a, b));
         r
     }
 
+    #[inline]
     fn constant(&mut self, v: f64) -> u32 {
         let bits = v.to_bits();
         if let Some(&(_, r)) = self.consts.iter().find(|&&(b, _)| b == bits) {
@@ -63,6 +292,7 @@ impl Emitter {
     }
 
     /// The register of partial `v`.
+    #[inline]
     fn reg(&mut self, v: u32) -> u32 {
         if v == ONE {
             self.constant(1.0)
@@ -71,15 +301,25 @@ impl Emitter {
         }
     }
 
+    #[inline]
     fn unary(&mut self, op: Unary, a: u32) -> u32 {
         self.push(Op::Unary(op), a, 0)
     }
 
+    #[inline]
     fn binary(&mut self, op: Binary, a: u32, b: u32) -> u32 {
         self.push(Op::Binary(op), a, b)
     }
 
+    /// The branch test `a < b` (`min`) or `a > b` (`max`), evaluated live.
+    #[inline]
+    fn relation(&mut self, op: RelOp, a: u32, b: u32) -> u32 {
+        self.extra.push(u32::MAX);
+        self.push(Op::Rel(op), a, b)
+    }
+
     /// `f * v` for a register `f` and a partial `v`.
+    #[inline]
     fn scale(&mut self, f: u32, v: u32) -> u32 {
         if v == ONE {
             f
@@ -89,11 +329,13 @@ impl Emitter {
     }
 
     /// `v / f` for a partial `v` and a register `f`.
+    #[inline]
     fn divide(&mut self, v: u32, f: u32) -> u32 {
         let v = self.reg(v);
         self.binary(Binary::Div, v, f)
     }
 
+    #[inline]
     fn neg(&mut self, v: u32) -> u32 {
         if v == ONE {
             self.constant(-1.0)
@@ -103,6 +345,7 @@ impl Emitter {
     }
 
     /// `x + y` of two optional partials (`None` is zero).
+    #[inline]
     fn add(&mut self, x: Option<u32>, y: Option<u32>) -> Option<u32> {
         match (x, y) {
             (None, v) | (v, None) => v,
@@ -115,11 +358,16 @@ impl Emitter {
     }
 
     /// `x - y` of two optional partials; the same partial twice is zero.
+    #[inline]
     fn sub(&mut self, x: Option<u32>, y: Option<u32>) -> Option<u32> {
         match (x, y) {
             (v, None) => v,
             (None, Some(b)) => Some(self.neg(b)),
-            (Some(a), Some(b)) if a == b => None,
+            (Some(a), Some(b)) if a == b => {
+                // The partial `a` may have been made for this difference only.
+                self.maybe_dead |= a != ONE;
+                None
+            }
             (Some(a), Some(b)) => {
                 let (a, b) = (self.reg(a), self.reg(b));
                 Some(self.binary(Binary::Sub, a, b))
@@ -127,6 +375,7 @@ impl Emitter {
         }
     }
 
+    #[inline]
     fn select(&mut self, c: u32, x: Option<u32>, y: Option<u32>) -> Option<u32> {
         if x == y {
             return x;
@@ -144,18 +393,20 @@ impl Emitter {
     }
 
     /// A call of `f` on the argument registers `call_args[start..start + len]` of this program.
+    #[inline]
     fn call(&mut self, f: u32, start: u32, len: u32) -> u32 {
         self.extra.push(f);
         self.push(Op::Call, start, len)
     }
+}
 
-    fn func_index(&mut self, f: &Arc<dyn ExternalFunction>) -> u32 {
-        if let Some(k) = self.funcs.iter().position(|g| Arc::ptr_eq(g, f)) {
-            return k as u32;
-        }
-        self.funcs.push(f.clone());
-        (self.funcs.len() - 1) as u32
+/// The index of `f` in `funcs`, added if it is not there.
+fn func_index(funcs: &mut Vec<Arc<dyn ExternalFunction>>, f: &Arc<dyn ExternalFunction>) -> u32 {
+    if let Some(k) = funcs.iter().position(|g| Arc::ptr_eq(g, f)) {
+        return k as u32;
     }
+    funcs.push(f.clone());
+    (funcs.len() - 1) as u32
 }
 
 /// The next key of two sorted gradients `ent[*ia..ea]` and `ent[*ib..eb]` (not both empty), with
@@ -195,33 +446,213 @@ impl Program {
     /// their frozen values (a derivative is taken between events), and `min`/`max` select the
     /// branch by a live comparison, as the symbolic derivative does.
     pub fn jacobian(&self, key: &mut dyn FnMut(Slot) -> Option<u32>) -> ProgramJacobian {
-        self.clone().into_jacobian(key)
+        self.jacobian_rows(0..self.outputs.len(), key)
     }
 
-    /// [`Program::jacobian`] of a program that is not needed afterwards (its instructions become
-    /// the new program's first ones instead of being copied).
+    /// [`Program::jacobian`] of a program that is not needed afterwards.
     pub fn into_jacobian(self, key: &mut dyn FnMut(Slot) -> Option<u32>) -> ProgramJacobian {
-        self.into_jacobian_compacting(key, 1 << 16)
+        self.jacobian(key)
     }
 
-    /// [`Program::into_jacobian`], compacting the gradients whenever they reach `min_compact`
+    /// The Jacobian of the outputs `rows` only: the same as that of [`Program::restricted`] to
+    /// them (the rows of its entries count from `rows.start`), without making the restricted
+    /// program. A range beyond the outputs is cut to them.
+    pub fn jacobian_rows(
+        &self,
+        rows: std::ops::Range<usize>,
+        key: &mut dyn FnMut(Slot) -> Option<u32>,
+    ) -> ProgramJacobian {
+        self.jacobian_rows_compacting(rows, key, 1 << 16)
+    }
+
+    /// Which instructions the outputs `rows` read (`live`), and which of those need their
+    /// gradient (`grad`: an output's, or an operand's of an instruction that needs its own and
+    /// whose partial reads the operand's). The partial functions of the calls that need them
+    /// are registered in `funcs` on the way (`partial_funcs[f][j]`, as in the sweep).
+    fn row_marks(
+        &self,
+        rows: &[u32],
+        funcs: &mut Vec<Arc<dyn ExternalFunction>>,
+        partial_funcs: &mut [Vec<Option<Option<u32>>>],
+    ) -> Vec<u32> {
+        let n = self.instrs.len();
+        let mut marks = vec![0u32; n];
+        for &o in rows {
+            marks[o as usize] = LIVE | GRAD;
+        }
+        let mut x = self.extra.len();
+        for i in (0..n).rev() {
+            let Instr { op, a, b } = self.instrs[i];
+            let extra = if has_extra(op) {
+                x -= 1;
+                self.extra[x]
+            } else {
+                0
+            };
+            let m = marks[i];
+            if m == 0 {
+                continue;
+            }
+            // The operands' gradients are needed when this one's is and its partial reads them.
+            let g = m & GRAD;
+            let g_on = g != 0;
+            match op {
+                Op::Const | Op::Load(_) | Op::Time => {}
+                Op::Unary(u) => {
+                    let g = if matches!(u, Unary::Sign | Unary::Not) {
+                        0
+                    } else {
+                        g
+                    };
+                    marks[a as usize] |= LIVE | g;
+                }
+                Op::Binary(bop) => {
+                    let g = if matches!(bop, Binary::And | Binary::Or) {
+                        0
+                    } else {
+                        g
+                    };
+                    marks[a as usize] |= LIVE | g;
+                    marks[b as usize] |= LIVE | g;
+                }
+                Op::Rel(_) => {
+                    marks[a as usize] |= LIVE;
+                    marks[b as usize] |= LIVE;
+                }
+                Op::Select => {
+                    marks[a as usize] |= LIVE;
+                    marks[b as usize] |= LIVE | g;
+                    marks[extra as usize] |= LIVE | g;
+                }
+                Op::Call => {
+                    let f = extra as usize;
+                    if g_on && partial_funcs[f].is_empty() {
+                        partial_funcs[f] = vec![None; b as usize];
+                    }
+                    for (j, &r) in self.call_args[a as usize..(a + b) as usize]
+                        .iter()
+                        .enumerate()
+                    {
+                        marks[r as usize] |= LIVE;
+                        if !g_on {
+                            continue;
+                        }
+                        let pf = match partial_funcs[f][j] {
+                            Some(p) => p,
+                            None => {
+                                let p = funcs[f].partial(j).map(|g| func_index(funcs, &g));
+                                partial_funcs[f][j] = Some(p);
+                                p
+                            }
+                        };
+                        // A function constant in the argument does not read its gradient.
+                        if pf.is_some() {
+                            marks[r as usize] |= GRAD;
+                        }
+                    }
+                }
+            }
+        }
+        marks
+    }
+
+    /// [`Program::jacobian_rows`], compacting the gradients whenever they reach `min_compact`
     /// entries or twice what the last compaction kept.
-    fn into_jacobian_compacting(
-        self,
+    ///
+    /// The instructions the rows read are copied (renumbered) to the front of the new program,
+    /// then the partials are appended, skipping the gradients no output needs; at the end the
+    /// original instructions no partial reads are removed. Every partial made is then read (by
+    /// a later partial or an output), except after the rare cancellations that
+    /// [`Emitter::maybe_dead`] records: then a full dead-code pass runs instead.
+    fn jacobian_rows_compacting(
+        &self,
+        rows: std::ops::Range<usize>,
         key: &mut dyn FnMut(Slot) -> Option<u32>,
         min_compact: usize,
     ) -> ProgramJacobian {
-        let n = self.instrs.len();
-        let last_use = self.last_uses();
-        let Program {
-            instrs,
-            extra,
-            outputs: rows,
-            call_args,
-            funcs,
-            max_args,
-        } = self;
-        let n_funcs = funcs.len();
+        let end = rows.end.min(self.outputs.len());
+        let rows = &self.outputs[rows.start.min(end)..end];
+        let mut funcs = self.funcs.clone();
+        // The partial function of each (function, argument) pair, registered on first use
+        // (`Some(None)`: the function is constant in the argument).
+        let mut partial_funcs: Vec<Vec<Option<Option<u32>>>> = vec![Vec::new(); funcs.len()];
+        // The marks, then (below) the register of each live instruction in the new program.
+        let mut map = self.row_marks(rows, &mut funcs, &mut partial_funcs);
+        let n = map.iter().filter(|&&m| m != 0).count();
+        // The live instructions, renumbered; for each, the last one reading it (`u32::MAX`
+        // for outputs, 0 for registers nothing reads), and whether it needs its gradient.
+        // Partials are a few times as many as the values: the capacity is a guess (pages
+        // beyond what is used are never touched).
+        let mut instrs: Vec<Instr> = Vec::with_capacity(4 * n + 16);
+        let mut extra: Vec<u32> = Vec::new();
+        let mut call_args: Vec<u32> = Vec::new();
+        let mut max_args = 0;
+        let mut last_use = vec![0u32; n];
+        let mut grad = Bits::new(n);
+        let mut x = 0;
+        for i in 0..self.instrs.len() {
+            let Instr { op, a, b } = self.instrs[i];
+            let ex = if has_extra(op) {
+                x += 1;
+                self.extra[x - 1]
+            } else {
+                0
+            };
+            let m = map[i];
+            if m == 0 {
+                continue;
+            }
+            let me = instrs.len() as u32;
+            if m & GRAD != 0 {
+                grad.set(me);
+            }
+            // Operands come first: their entries of `map` are already their new registers.
+            let pos = |r: u32| map[r as usize];
+            let ins = match op {
+                Op::Const | Op::Load(_) | Op::Time => Instr::new(op, a, b),
+                Op::Unary(_) => {
+                    let a = pos(a);
+                    last_use[a as usize] = me;
+                    Instr::new(op, a, 0)
+                }
+                Op::Binary(_) | Op::Rel(_) => {
+                    let (a, b) = (pos(a), pos(b));
+                    last_use[a as usize] = me;
+                    last_use[b as usize] = me;
+                    if matches!(op, Op::Rel(_)) {
+                        extra.push(ex);
+                    }
+                    Instr::new(op, a, b)
+                }
+                Op::Select => {
+                    let (a, b, e) = (pos(a), pos(b), pos(ex));
+                    last_use[a as usize] = me;
+                    last_use[b as usize] = me;
+                    last_use[e as usize] = me;
+                    extra.push(e);
+                    Instr::new(op, a, b)
+                }
+                Op::Call => {
+                    let start = call_args.len() as u32;
+                    for &r in &self.call_args[a as usize..(a + b) as usize] {
+                        let r = pos(r);
+                        last_use[r as usize] = me;
+                        call_args.push(r);
+                    }
+                    max_args = max_args.max(b as usize);
+                    extra.push(ex);
+                    Instr::new(op, start, b)
+                }
+            };
+            instrs.push(ins);
+            map[i] = me;
+        }
+        let rows: Vec<u32> = rows.iter().map(|&o| map[o as usize]).collect();
+        for &o in &rows {
+            last_use[o as usize] = u32::MAX;
+        }
+        drop(map);
+        let n_orig_extra = extra.len();
         let mut em = Emitter {
             instrs,
             extra,
@@ -229,6 +660,8 @@ impl Program {
             funcs,
             max_args,
             consts: Vec::new(),
+            n_orig: n as u32,
+            maybe_dead: false,
         };
         // Gradients in one list: register `r`'s entries are `ent[span[r].0..span[r].1]`. A
         // gradient is dead after the last instruction reading its register (outputs' live to the
@@ -242,9 +675,6 @@ impl Program {
             let (lo, hi) = span[r as usize];
             (lo as usize, hi as usize)
         };
-        // The partial function of each (function, argument) pair, registered on first use
-        // (`Some(None)`: the function is constant in the argument).
-        let mut partial_funcs: Vec<Vec<Option<Option<u32>>>> = vec![Vec::new(); n_funcs];
         let mut argv: Vec<u32> = Vec::new();
         let mut arg_partial: Vec<Option<Option<u32>>> = Vec::new();
         let mut union: Vec<u32> = Vec::new();
@@ -252,13 +682,17 @@ impl Program {
         let mut x = 0;
         for i in 0..n {
             let instr = em.instrs[i];
-            let extra = match instr.op {
-                Op::Rel(_) | Op::Select | Op::Call => {
-                    x += 1;
-                    em.extra[x - 1]
-                }
-                _ => 0,
+            let extra = if has_extra(instr.op) {
+                x += 1;
+                em.extra[x - 1]
+            } else {
+                0
             };
+            if !grad.get(i as u32) {
+                // No output reads this gradient.
+                span.push((0, 0));
+                continue;
+            }
             let me = i as u32;
             let start_of_this = ent.len() as u32;
             let Instr { op, a, b } = instr;
@@ -397,9 +831,10 @@ impl Program {
                                     } else {
                                         RelOp::Gt
                                     };
-                                    em.extra.push(u32::MAX);
-                                    em.push(Op::Rel(rel), a, b)
+                                    em.relation(rel, a, b)
                                 });
+                                // Both branches with the same partial: the test may be unread.
+                                em.maybe_dead |= da == db;
                                 em.select(c, da, db)
                             }
                             Binary::And | Binary::Or => None,
@@ -452,7 +887,7 @@ impl Program {
                                         Some(p) => p,
                                         None => {
                                             let g = em.funcs[f as usize].partial(j);
-                                            let p = g.map(|g| em.func_index(&g));
+                                            let p = g.map(|g| func_index(&mut em.funcs, &g));
                                             partial_funcs[f as usize][j] = Some(p);
                                             p
                                         }
@@ -517,54 +952,25 @@ impl Program {
         }
         drop(ent);
         drop(span);
-        drop(last_use);
         drop(alive);
-        let program = Program {
-            instrs: em.instrs,
-            extra: em.extra,
-            outputs,
-            call_args: em.call_args,
-            funcs: em.funcs,
-            max_args: em.max_args,
-        }
-        .without_dead_code();
+        let program = if em.maybe_dead {
+            drop(last_use);
+            Program {
+                instrs: em.instrs,
+                extra: em.extra,
+                outputs,
+                call_args: em.call_args,
+                funcs: em.funcs,
+                max_args: em.max_args,
+            }
+            .without_dead_code()
+        } else {
+            // One word per value instruction, no longer read.
+            let mut new_of = last_use;
+            new_of.clear();
+            em.finish(outputs, n_orig_extra, new_of)
+        };
         ProgramJacobian { program, entries }
-    }
-
-    /// For each instruction, the last instruction that reads its register (`u32::MAX` for
-    /// outputs, 0 for registers nothing reads).
-    fn last_uses(&self) -> Vec<u32> {
-        let mut last = vec![0u32; self.instrs.len()];
-        let mut x = 0;
-        for (i, ins) in self.instrs.iter().enumerate() {
-            let i = i as u32;
-            let Instr { op, a, b } = *ins;
-            match op {
-                Op::Const | Op::Load(_) | Op::Time => {}
-                Op::Unary(_) => last[a as usize] = i,
-                Op::Binary(_) | Op::Rel(_) => {
-                    last[a as usize] = i;
-                    last[b as usize] = i;
-                }
-                Op::Select => {
-                    last[a as usize] = i;
-                    last[b as usize] = i;
-                    last[self.extra[x] as usize] = i;
-                }
-                Op::Call => {
-                    for &r in &self.call_args[a as usize..(a + b) as usize] {
-                        last[r as usize] = i;
-                    }
-                }
-            }
-            if matches!(op, Op::Rel(_) | Op::Select | Op::Call) {
-                x += 1;
-            }
-        }
-        for &o in &self.outputs {
-            last[o as usize] = u32::MAX;
-        }
-        last
     }
 
     /// The same program without the instructions no output reads (renumbered, in order).
@@ -821,9 +1227,11 @@ mod tests {
         let prog = Program::compile(&ar, &roots, &mut { slot }, &rel).unwrap();
         let tape = prog.jacobian(&mut |s| (s.bank == 0 && s.index < 3).then_some(s.index));
         // Compacting the gradients after every few entries changes nothing.
-        let compacted = prog
-            .clone()
-            .into_jacobian_compacting(&mut |s| (s.bank == 0 && s.index < 3).then_some(s.index), 2);
+        let compacted = prog.clone().jacobian_rows_compacting(
+            0..roots.len(),
+            &mut |s| (s.bank == 0 && s.index < 3).then_some(s.index),
+            2,
+        );
         assert_eq!(compacted.entries, tape.entries);
         assert_eq!(compacted.program.instrs.len(), tape.program.instrs.len());
         for (p, q) in compacted.program.instrs.iter().zip(&tape.program.instrs) {
@@ -847,6 +1255,7 @@ mod tests {
             }
         }
         assert_eq!(tape.entries, want_entries, "same structure");
+        assert_no_dead_code(&tape.program);
         let want_prog = Program::compile(&ar, &want_exprs, &mut { slot }, &rel).unwrap();
         let mut ws = tape.program.workspace();
         let mut ws2 = want_prog.workspace();
@@ -882,6 +1291,98 @@ mod tests {
         assert!(tape.program.n_instructions() * 10 <= want_prog.n_instructions() * 12);
     }
 
+    /// The program a Jacobian is made of has no instruction that no output reads.
+    fn assert_no_dead_code(p: &Program) {
+        assert_eq!(
+            p.clone().without_dead_code().n_instructions(),
+            p.n_instructions()
+        );
+    }
+
+    /// Partials that cancel (a difference of the same partial register, a `max` of two
+    /// branches with the same partial), gradients no output needs (under `sign` or only in a
+    /// relation) and a call with an argument it is constant in leave no dead code, and the
+    /// partials are right.
+    #[test]
+    fn cancelled_and_unneeded_partials_leave_no_dead_code() {
+        let mut ar = Arena::new();
+        let x: Vec<ExprId> = (0..4).map(|k| ar.sym(SymId(k))).collect();
+        let (p, q) = (x[2], x[3]);
+        let s = ar.unary(Unary::Sin, x[0]);
+        let u = ar.add(s, p);
+        let v = ar.add(s, q);
+        let xp = ar.add(x[0], p);
+        let xq = ar.add(x[0], q);
+        let xy = ar.mul(x[0], x[1]);
+        let sg = ar.unary(Unary::Sign, xy);
+        let ex = ar.unary(Unary::Exp, x[1]);
+        let rel = ar.relation(RelOp::Gt, ex, p, false);
+        let g: Arc<dyn ExternalFunction> = Arc::new(FnExternal::new(
+            "g",
+            2,
+            |a| 3.0 * a[0] + a[1],
+            vec![
+                Some(Arc::new(FnExternal::new(
+                    "g_0",
+                    2,
+                    |_| 3.0,
+                    vec![None, None],
+                ))),
+                None,
+            ],
+        ));
+        let tx = ar.unary(Unary::Tanh, x[1]);
+        let call = ar.call(g, &[x[0], tx]).unwrap();
+        let roots = [
+            ar.sub(u, v),
+            ar.binary(Binary::Max, xp, xq),
+            ar.add(sg, x[1]),
+            ar.if_then_else(rel, x[0], p),
+            call,
+        ];
+        let rel_table = RelationTable::collect(&ar, &roots);
+        let prog = Program::compile(
+            &ar,
+            &roots,
+            &mut |s| {
+                Some(Slot {
+                    bank: 0,
+                    index: s.0,
+                })
+            },
+            &rel_table,
+        )
+        .unwrap();
+        let mut key = |s: Slot| (s.index < 2).then_some(s.index);
+        for (rows, want_entries) in [
+            (0..5, vec![(1, 0), (2, 1), (3, 0), (4, 0)]),
+            (0..1, vec![]),
+            (1..2, vec![(0, 0)]),
+            (2..5, vec![(0, 1), (1, 0), (2, 0)]),
+        ] {
+            let jac = prog.jacobian_rows(rows.clone(), &mut key);
+            assert_eq!(jac.entries, want_entries, "rows {rows:?}");
+            assert_no_dead_code(&jac.program);
+            let bank = [0.7, 1.3, 0.4, 2.0];
+            let banks: [&[f64]; 1] = [&bank];
+            let mut out = vec![0.0; jac.program.n_outputs()];
+            jac.program.eval(
+                &mut jac.program.workspace(),
+                &EvalContext {
+                    banks: &banks,
+                    time: 0.0,
+                    relations: None,
+                },
+                &mut out,
+            );
+            for (&(row, _), &got) in jac.entries.iter().zip(&out) {
+                // d max/dx = 1, d(sign + y)/dy = 1, d select/dx = 1, d g/dx = 3.
+                let want = [0.0, 1.0, 1.0, 1.0, 3.0][rows.start + row as usize];
+                assert_eq!(got, want, "row {row} of {rows:?}");
+            }
+        }
+    }
+
     #[test]
     fn halves_of_the_rows_give_the_same_jacobian() {
         let mut ar = Arena::new();
@@ -902,8 +1403,15 @@ mod tests {
         let mut key = |s: Slot| (s.index < 3).then_some(s.index);
         let whole = prog.jacobian(&mut key);
         let h = roots.len() / 2;
-        let first = prog.restricted(0..h).into_jacobian(&mut key);
-        let second = prog.restricted(h..roots.len()).into_jacobian(&mut key);
+        let first = prog.jacobian_rows(0..h, &mut key);
+        let second = prog.jacobian_rows(h..roots.len(), &mut key);
+        // The same as the Jacobians of the restricted programs.
+        for (part, range) in [(&first, 0..h), (&second, h..roots.len())] {
+            let r = prog.restricted(range).jacobian(&mut key);
+            assert_eq!(r.entries, part.entries);
+            assert_eq!(r.program.n_instructions(), part.program.n_instructions());
+            assert_no_dead_code(&part.program);
+        }
         assert!(first.program.n_instructions() < prog.n_instructions());
         let mut entries = first.entries.clone();
         entries.extend(second.entries.iter().map(|&(r, k)| (r + h as u32, k)));
