@@ -85,13 +85,30 @@ pub fn is_identifier(s: &str) -> bool {
 
 /// Parses a port path `a.b[2].c` into segments, or returns (byte offset, message) of the problem.
 pub fn parse_path(s: &str) -> Result<Vec<PathSegment>, (usize, String)> {
-    // Exact capacity: the netlist keeps these vectors (two segments per connection path is
-    // typical, for which growing by pushes would reserve four).
-    let mut segs = Vec::with_capacity(s.bytes().filter(|&b| b == b'.').count() + 1);
+    let mut segs = Vec::new();
+    path_segments(s, |seg| segs.push(seg))?;
+    Ok(segs)
+}
+
+/// [`parse_path`] into the segments a [`PortPath`] keeps.
+pub(crate) fn parse_segments(s: &str) -> Result<Segments, (usize, String)> {
+    // With room for exactly the segments there are: the netlist keeps them, inline up to two.
+    let mut segs = Segments::with_capacity(s.bytes().filter(|&b| b == b'.').count() + 1);
+    path_segments(s, |seg| segs.push(seg))?;
+    Ok(segs)
+}
+
+/// The segments of the port path `s`, in order, to `push`; or (byte offset, message) of the
+/// first problem.
+fn path_segments(s: &str, mut push: impl FnMut(PathSegment)) -> Result<(), (usize, String)> {
     let b = s.as_bytes();
     let mut i = 0;
     if s.is_empty() {
         return Err((0, "empty path".into()));
+    }
+    // Segment ranges are kept as `u32`.
+    if u32::try_from(s.len()).is_err() {
+        return Err((0, "path too long".into()));
     }
     loop {
         let start = i;
@@ -127,13 +144,14 @@ pub fn parse_path(s: &str) -> Result<Vec<PathSegment>, (usize, String)> {
             );
             i = j + 1;
         }
-        segs.push(PathSegment {
-            indices,
-            range: start..i,
-            name_len,
+        // In range: the whole text's length fits (checked above).
+        push(PathSegment {
+            indices: Indices::from(indices),
+            range: start as u32..i as u32,
+            name_len: name_len as u32,
         });
         if i == b.len() {
-            return Ok(segs);
+            return Ok(());
         }
         if b[i] != b'.' {
             return Err((
@@ -566,12 +584,12 @@ impl<'a> Ctx<'a> {
     }
 
     fn port_path(&mut self, s: Spanned<String>, path: impl Txt) -> PortPath {
-        let segments = match parse_path(&s.value) {
+        let segments = match parse_segments(&s.value) {
             Ok(segs) => segs,
             Err((_off, msg)) => {
                 self.emit(codes::BAD_PATH, format!("malformed path `{}`: {msg}", s.value), s.span, "malformed path", path)
                     .hint = Some("paths are dot-separated identifiers with optional indices, e.g. `R1.p` or `hx.node[2].T`".into());
-                Vec::new()
+                Segments::default()
             }
         };
         PortPath {
@@ -1371,9 +1389,11 @@ impl<'a> Ctx<'a> {
                     cands.extend(port_names.iter().copied());
                 }
                 let seg = &pp.segments[0];
-                let span =
-                    pp.span
-                        .range_within_string_text(ctx.src, seg.range.start, seg.range.end);
+                let span = pp.span.range_within_string_text(
+                    ctx.src,
+                    seg.range.start as usize,
+                    seg.range.end as usize,
+                );
                 let hint = match did_you_mean(head, &cands) {
                     Some(c) => format!("did you mean `{c}`?"),
                     None if cands.is_empty() => {

@@ -14,7 +14,7 @@
 //! path, which then reports whatever there is to report. So the fast path can only make loading
 //! faster, never change its result.
 
-use crate::convert::{is_identifier, parse_path};
+use crate::convert::{is_identifier, parse_segments};
 use crate::schema::{
     Binding, Component, ComponentKind, Connection, Name, PortPath, Value, ValueKind,
 };
@@ -276,7 +276,7 @@ pub(crate) fn connection(
     scratch.paths.clear();
     while !cur.closes(b']')? {
         let (text, span) = cur.string()?;
-        let segments = parse_path(text).ok()?;
+        let segments = parse_segments(text).ok()?;
         scratch.paths.push(PortPath {
             text: text.to_string(),
             span,

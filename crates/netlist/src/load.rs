@@ -428,8 +428,8 @@ impl<'o> Loader<'o> {
                 let seg = &pp.segments[1];
                 let span = pp.span.range_within_string_text(
                     self.sources.text(m.file),
-                    seg.range.start,
-                    seg.range.end,
+                    seg.range.start as usize,
+                    seg.range.end as usize,
                 );
                 let hint = match did_you_mean(port, &names) {
                     Some(s) => format!("did you mean `{s}`?"),

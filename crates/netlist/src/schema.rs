@@ -70,21 +70,168 @@ pub struct Binding {
 /// One segment of a [`PortPath`]: an identifier with optional indices (`node[2]`). The
 /// identifier is not copied out of the path text (a large netlist has millions of segments):
 /// [`PathSegment::name`] reads it from there.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct PathSegment {
     /// Indices `[i]` following it (reserved syntax; usually empty).
-    pub indices: Vec<usize>,
+    pub indices: Indices,
     /// Byte range of this segment (identifier and indices) within the path text.
-    pub range: std::ops::Range<usize>,
+    pub range: std::ops::Range<u32>,
     /// Length in bytes of the identifier that starts the segment.
-    pub name_len: usize,
+    pub name_len: u32,
 }
 
 impl PathSegment {
     /// The identifier, given the text of the path this segment was parsed from.
     pub fn name<'a>(&self, path: &'a str) -> &'a str {
-        path.get(self.range.start..self.range.start + self.name_len)
+        let start = self.range.start as usize;
+        path.get(start..start + self.name_len as usize)
             .unwrap_or("")
+    }
+}
+
+/// The indices of a [`PathSegment`], read like a `[usize]`. One pointer, null when there are
+/// none (as for nearly every segment): a `Vec` per segment was most of a connection's memory.
+// A boxed `Vec` is a thin pointer (a boxed slice would be two words).
+#[allow(clippy::box_collection)]
+#[derive(Clone, Default, PartialEq, Eq, Hash)]
+pub struct Indices(Option<Box<Vec<usize>>>);
+
+impl From<Vec<usize>> for Indices {
+    fn from(v: Vec<usize>) -> Self {
+        Indices((!v.is_empty()).then(|| Box::new(v)))
+    }
+}
+
+impl std::ops::Deref for Indices {
+    type Target = [usize];
+    fn deref(&self) -> &[usize] {
+        self.0.as_deref().map_or(&[], Vec::as_slice)
+    }
+}
+
+impl std::fmt::Debug for Indices {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+impl PartialEq<[usize]> for Indices {
+    fn eq(&self, other: &[usize]) -> bool {
+        **self == *other
+    }
+}
+
+impl<const N: usize> PartialEq<[usize; N]> for Indices {
+    fn eq(&self, other: &[usize; N]) -> bool {
+        **self == other[..]
+    }
+}
+
+impl PartialEq<Vec<usize>> for Indices {
+    fn eq(&self, other: &Vec<usize>) -> bool {
+        **self == other[..]
+    }
+}
+
+impl<'a> IntoIterator for &'a Indices {
+    type Item = &'a usize;
+    type IntoIter = std::slice::Iter<'a, usize>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+/// The segments of a [`PortPath`], read like a `[PathSegment]`. Up to two (`R1.p`, the usual
+/// connection path) are kept inline: no allocation per path.
+#[derive(Clone)]
+pub struct Segments(SegmentsRepr);
+
+#[derive(Clone)]
+enum SegmentsRepr {
+    Inline(u8, [PathSegment; 2]),
+    Heap(Vec<PathSegment>),
+}
+
+impl Segments {
+    /// No segments, with room for `n` (kept inline up to two).
+    pub(crate) fn with_capacity(n: usize) -> Self {
+        Segments(if n <= 2 {
+            SegmentsRepr::Inline(0, Default::default())
+        } else {
+            SegmentsRepr::Heap(Vec::with_capacity(n))
+        })
+    }
+
+    /// Appends a segment.
+    pub(crate) fn push(&mut self, seg: PathSegment) {
+        match &mut self.0 {
+            SegmentsRepr::Inline(n, a) if (*n as usize) < a.len() => {
+                a[*n as usize] = seg;
+                *n += 1;
+            }
+            SegmentsRepr::Inline(_, a) => {
+                let mut v = Vec::with_capacity(a.len() + 1);
+                v.extend(a.iter_mut().map(std::mem::take));
+                v.push(seg);
+                self.0 = SegmentsRepr::Heap(v);
+            }
+            SegmentsRepr::Heap(v) => v.push(seg),
+        }
+    }
+}
+
+impl Default for Segments {
+    fn default() -> Self {
+        Segments::with_capacity(0)
+    }
+}
+
+impl From<Vec<PathSegment>> for Segments {
+    fn from(v: Vec<PathSegment>) -> Self {
+        let mut s = Segments::with_capacity(v.len());
+        match &mut s.0 {
+            SegmentsRepr::Heap(h) => *h = v,
+            SegmentsRepr::Inline(..) => v.into_iter().for_each(|seg| s.push(seg)),
+        }
+        s
+    }
+}
+
+impl std::ops::Deref for Segments {
+    type Target = [PathSegment];
+    fn deref(&self) -> &[PathSegment] {
+        match &self.0 {
+            SegmentsRepr::Inline(n, a) => &a[..*n as usize],
+            SegmentsRepr::Heap(v) => v,
+        }
+    }
+}
+
+impl std::fmt::Debug for Segments {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+impl PartialEq for Segments {
+    fn eq(&self, other: &Self) -> bool {
+        **self == **other
+    }
+}
+
+impl Eq for Segments {}
+
+impl PartialEq<Vec<PathSegment>> for Segments {
+    fn eq(&self, other: &Vec<PathSegment>) -> bool {
+        **self == other[..]
+    }
+}
+
+impl<'a> IntoIterator for &'a Segments {
+    type Item = &'a PathSegment;
+    type IntoIter = std::slice::Iter<'a, PathSegment>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
     }
 }
 
@@ -96,7 +243,7 @@ pub struct PortPath {
     /// Span of the string literal holding it.
     pub span: Span,
     /// Parsed segments (empty if the path was malformed, which is also reported).
-    pub segments: Vec<PathSegment>,
+    pub segments: Segments,
     /// Index in the file's [`ModelFile::components`] of the component the first segment names,
     /// when that segment has no indices (so the text up to the first `.` is the component's
     /// name), as found by the loader's check of connection paths; `None` otherwise or when not
@@ -459,5 +606,32 @@ impl ModelFile {
     /// The exposed port named `name`.
     pub fn port(&self, name: &str) -> Option<&PortAlias> {
         self.ports.iter().find(|p| p.name.value == name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segments_read_like_a_slice_inline_or_not() {
+        let seg = |i: u32| PathSegment {
+            indices: Indices::from(vec![i as usize; i as usize % 2]),
+            range: i..i + 1,
+            name_len: 1,
+        };
+        for n in 0..5 {
+            let want: Vec<PathSegment> = (0..n).map(seg).collect();
+            // Pushed beyond the room asked for, or within it.
+            for room in [0, n as usize] {
+                let mut s = Segments::with_capacity(room);
+                (0..n).for_each(|i| s.push(seg(i)));
+                assert_eq!(s, want);
+                assert_eq!(format!("{s:?}"), format!("{want:?}"));
+            }
+            assert_eq!(Segments::from(want.clone()), want);
+        }
+        assert_eq!(Indices::default(), Indices::from(Vec::new()));
+        assert_eq!(format!("{:?}", Indices::from(vec![2, 3])), "[2, 3]");
     }
 }
