@@ -1031,9 +1031,25 @@ impl Arena {
     }
 
     /// Appends to `out` the nodes reachable from `roots`, ascending, leaving them marked in `sc`.
+    ///
+    /// Many roots over a range of ids not much wider than what they reach (a whole model's
+    /// residuals) are marked by one descending sweep of the range instead of a depth-first
+    /// search: children have smaller ids than their parents, so a node is final when the sweep
+    /// reaches it; the stamps and nodes are read in order, and no stack or sort is needed.
     pub(crate) fn collect(&self, roots: &[ExprId], sc: &mut Scratch, out: &mut Vec<ExprId>) {
         self.start_traversal(roots, sc);
         let start = out.len();
+        if roots.len() >= SWEEP_MIN_ROOTS {
+            let (lo, hi) = roots
+                .iter()
+                .fold((u32::MAX, 0), |(lo, hi), r| (lo.min(r.0), hi.max(r.0)));
+            if (hi - lo) as usize <= roots.len().saturating_mul(SWEEP_SPAN_PER_ROOT) {
+                sc.stack.clear();
+                self.sweep(sc, lo, hi, out);
+                out[start..].reverse();
+                return;
+            }
+        }
         let (mut lo, mut hi) = (u32::MAX, 0);
         // The marking loop written out over the scratch's fields (rather than through
         // `push_children`): it is the inner loop of every substitution, and with the stamps,
@@ -1074,6 +1090,51 @@ impl Arena {
         }
         if out.len() > start {
             sc.sort_marked(&mut out[start..], lo, hi);
+        }
+    }
+
+    /// The marking of [`Arena::collect`] as a sweep down from `hi` (the marked roots lie in
+    /// `lo..=hi`), appending the marked nodes to `out` in descending order.
+    fn sweep(&self, sc: &mut Scratch, lo: u32, hi: u32, out: &mut Vec<ExprId>) {
+        let epoch = sc.epoch;
+        // Only ids up to `hi` are read or written (children are below their parents).
+        let stamp = &mut sc.stamp[..=hi as usize];
+        let nodes = &self.nodes[..];
+        // The lowest marked id so far, in a local (a closure capturing it would keep it in
+        // memory across the loop).
+        let mut lo = lo as usize;
+        let mut i = hi as usize + 1;
+        while i > lo {
+            i -= 1;
+            if stamp[i] != epoch {
+                continue;
+            }
+            out.push(ExprId(i as u32));
+            macro_rules! mark {
+                ($c:expr) => {{
+                    let c = $c.index();
+                    stamp[c] = epoch;
+                    lo = lo.min(c);
+                }};
+            }
+            match nodes[i] {
+                Node::Const(_) | Node::Sym(_) | Node::Time => {}
+                Node::Unary(_, a) => mark!(a),
+                Node::Binary(_, a, b) | Node::Rel { a, b, .. } => {
+                    mark!(a);
+                    mark!(b);
+                }
+                Node::If(c, a, b) => {
+                    mark!(c);
+                    mark!(a);
+                    mark!(b);
+                }
+                Node::Call { start, len, .. } => {
+                    for &c in &self.args[start as usize..(start + len) as usize] {
+                        mark!(c);
+                    }
+                }
+            }
         }
     }
 
@@ -1253,6 +1314,14 @@ impl Arena {
         val.last().copied().unwrap_or(f64::NAN)
     }
 }
+
+/// [`Arena::collect`] sweeps instead of searching from this many roots on, when the roots' ids
+/// span at most [`SWEEP_SPAN_PER_ROOT`] ids per root: a sweep costs a few instructions per id of
+/// the range, a search tens per node reached.
+const SWEEP_MIN_ROOTS: usize = 256;
+
+/// See [`SWEEP_MIN_ROOTS`].
+const SWEEP_SPAN_PER_ROOT: usize = 64;
 
 fn is_commutative(op: Binary) -> bool {
     matches!(
@@ -1542,6 +1611,19 @@ mod tests {
         let mut many = Vec::new();
         ar.reachable_into(&ids[..10], &mut many);
         assert!(many.windows(2).all(|w| w[0] < w[1]));
+        // Many roots over a narrow range (the sweep) and over a wide one (the search) give the
+        // union of what each root reaches.
+        for roots in [
+            &ids[ids.len() - 600..],
+            &ids.iter().step_by(70).copied().collect::<Vec<_>>()[..],
+        ] {
+            let mut union = std::collections::BTreeSet::new();
+            for &r in roots {
+                union.extend(ar.reachable(&[r]));
+            }
+            assert!(roots.len() >= SWEEP_MIN_ROOTS);
+            assert_eq!(ar.reachable(roots), union.into_iter().collect::<Vec<_>>());
+        }
         // A clone has its own (empty) scratch buffers and the same contents.
         let cl = ar.clone();
         assert_eq!(cl.reachable(&ids), all);
