@@ -46,6 +46,8 @@ struct Emitter {
     /// The instructions below this are the original program's (the values), the others
     /// compute partials.
     n_orig: u32,
+    /// Whether a partial (or an output) reads each value instruction directly.
+    used: Vec<bool>,
     /// Whether a partial instruction may have been made that nothing reads (a difference of
     /// equal partials, a `min`/`max` branch test both branches of which have the same partial):
     /// then a full dead-code pass runs at the end.
@@ -55,8 +57,9 @@ struct Emitter {
 impl Emitter {
     /// The program computing `outputs`, when every partial instruction is read: without the
     /// value instructions (those below `n_orig`) that no partial or output reads, directly or
-    /// through other values; the partials move down after the kept values. `n_orig_extra`
-    /// extra words belong to the values; `new_of` is an empty buffer to reuse.
+    /// through other values ([`Emitter::used`] holds the direct reads); the partials move down
+    /// after the kept values. `n_orig_extra` extra words belong to the values; `new_of` is an
+    /// empty buffer to reuse.
     fn finish(
         mut self,
         mut outputs: Vec<u32>,
@@ -64,46 +67,7 @@ impl Emitter {
         mut new_of: Vec<u32>,
     ) -> Program {
         let n_orig = self.n_orig as usize;
-        // `new_of[i] == 0`: value `i` is not read (yet); later its new register.
-        new_of.resize(n_orig, 0);
-        {
-            let mut mark = |r: u32| {
-                if let Some(m) = new_of.get_mut(r as usize) {
-                    *m = 1;
-                }
-            };
-            let mut x = n_orig_extra;
-            for ins in &self.instrs[n_orig..] {
-                match ins.op {
-                    Op::Const | Op::Load(_) | Op::Time => {}
-                    Op::Unary(_) => mark(ins.a),
-                    Op::Binary(_) => {
-                        mark(ins.a);
-                        mark(ins.b);
-                    }
-                    Op::Rel(_) => {
-                        mark(ins.a);
-                        mark(ins.b);
-                        x += 1;
-                    }
-                    Op::Select => {
-                        mark(ins.a);
-                        mark(ins.b);
-                        mark(self.extra[x]);
-                        x += 1;
-                    }
-                    Op::Call => {
-                        for &r in &self.call_args[ins.a as usize..(ins.a + ins.b) as usize] {
-                            mark(r);
-                        }
-                        x += 1;
-                    }
-                }
-            }
-            for &o in &outputs {
-                mark(o);
-            }
-        }
+        let mut used = std::mem::take(&mut self.used);
         // Values read by read values are read (operands have smaller indices).
         let mut x = n_orig_extra;
         for i in (0..n_orig).rev() {
@@ -114,29 +78,31 @@ impl Emitter {
             } else {
                 0
             };
-            if new_of[i] == 0 {
+            if !used[i] {
                 continue;
             }
             match op {
                 Op::Const | Op::Load(_) | Op::Time => {}
-                Op::Unary(_) => new_of[a as usize] = 1,
+                Op::Unary(_) => used[a as usize] = true,
                 Op::Binary(_) | Op::Rel(_) => {
-                    new_of[a as usize] = 1;
-                    new_of[b as usize] = 1;
+                    used[a as usize] = true;
+                    used[b as usize] = true;
                 }
                 Op::Select => {
-                    new_of[a as usize] = 1;
-                    new_of[b as usize] = 1;
-                    new_of[extra as usize] = 1;
+                    used[a as usize] = true;
+                    used[b as usize] = true;
+                    used[extra as usize] = true;
                 }
                 Op::Call => {
                     for &r in &self.call_args[a as usize..(a + b) as usize] {
-                        new_of[r as usize] = 1;
+                        used[r as usize] = true;
                     }
                 }
             }
         }
-        // The read values, compacted in place (a kept one only moves down).
+        // The read values, compacted in place (a kept one only moves down); `new_of[i]`: the
+        // new register of value `i` when it is kept.
+        new_of.resize(n_orig, u32::MAX);
         let mut call_args = Vec::new();
         let mut max_args = 0;
         let (mut k, mut xk, mut x) = (0usize, 0usize, 0usize);
@@ -148,7 +114,7 @@ impl Emitter {
             } else {
                 0
             };
-            if new_of[i] == 0 {
+            if !used[i] {
                 continue;
             }
             let r = |v: u32| new_of[v as usize];
@@ -186,6 +152,7 @@ impl Emitter {
         // Every partial is kept: a register at or above `n_orig` moves down by `shift`. They are
         // renumbered where they are, then moved down in one copy.
         let shift = (n_orig - k) as u32;
+        drop(used);
         let r = |v: u32| match new_of.get(v as usize) {
             Some(&n) => n,
             None => v - shift,
@@ -273,6 +240,14 @@ fn has_extra(op: Op) -> bool {
 }
 
 impl Emitter {
+    /// Notes that a partial reads register `r`.
+    #[inline(always)]
+    fn mark(&mut self, r: u32) {
+        if let Some(u) = self.used.get_mut(r as usize) {
+            *u = true;
+        }
+    }
+
     #[inline]
     fn push(&mut self, op: Op, a: u32, b: u32) -> u32 {
         let r = self.instrs.len() as u32;
@@ -303,23 +278,28 @@ impl Emitter {
 
     #[inline]
     fn unary(&mut self, op: Unary, a: u32) -> u32 {
+        self.mark(a);
         self.push(Op::Unary(op), a, 0)
     }
 
     #[inline]
     fn binary(&mut self, op: Binary, a: u32, b: u32) -> u32 {
+        self.mark(a);
+        self.mark(b);
         self.push(Op::Binary(op), a, b)
     }
 
     /// The branch test `a < b` (`min`) or `a > b` (`max`), evaluated live.
     #[inline]
     fn relation(&mut self, op: RelOp, a: u32, b: u32) -> u32 {
+        self.mark(a);
+        self.mark(b);
         self.extra.push(u32::MAX);
         self.push(Op::Rel(op), a, b)
     }
 
     /// `f * v` for a register `f` and a partial `v`.
-    #[inline]
+    #[inline(always)]
     fn scale(&mut self, f: u32, v: u32) -> u32 {
         if v == ONE {
             f
@@ -329,13 +309,13 @@ impl Emitter {
     }
 
     /// `v / f` for a partial `v` and a register `f`.
-    #[inline]
+    #[inline(always)]
     fn divide(&mut self, v: u32, f: u32) -> u32 {
         let v = self.reg(v);
         self.binary(Binary::Div, v, f)
     }
 
-    #[inline]
+    #[inline(always)]
     fn neg(&mut self, v: u32) -> u32 {
         if v == ONE {
             self.constant(-1.0)
@@ -345,7 +325,7 @@ impl Emitter {
     }
 
     /// `x + y` of two optional partials (`None` is zero).
-    #[inline]
+    #[inline(always)]
     fn add(&mut self, x: Option<u32>, y: Option<u32>) -> Option<u32> {
         match (x, y) {
             (None, v) | (v, None) => v,
@@ -358,7 +338,7 @@ impl Emitter {
     }
 
     /// `x - y` of two optional partials; the same partial twice is zero.
-    #[inline]
+    #[inline(always)]
     fn sub(&mut self, x: Option<u32>, y: Option<u32>) -> Option<u32> {
         match (x, y) {
             (v, None) => v,
@@ -375,7 +355,7 @@ impl Emitter {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn select(&mut self, c: u32, x: Option<u32>, y: Option<u32>) -> Option<u32> {
         if x == y {
             return x;
@@ -388,6 +368,9 @@ impl Emitter {
             Some(v) => self.reg(v),
             None => self.constant(0.0),
         };
+        self.mark(c);
+        self.mark(a);
+        self.mark(b);
         self.extra.push(b);
         Some(self.push(Op::Select, c, a))
     }
@@ -395,6 +378,10 @@ impl Emitter {
     /// A call of `f` on the argument registers `call_args[start..start + len]` of this program.
     #[inline]
     fn call(&mut self, f: u32, start: u32, len: u32) -> u32 {
+        for k in start..start + len {
+            let r = self.call_args[k as usize];
+            self.mark(r);
+        }
         self.extra.push(f);
         self.push(Op::Call, start, len)
     }
@@ -419,22 +406,22 @@ fn merge_step(
     ib: &mut usize,
     eb: usize,
 ) -> (u32, Option<u32>, Option<u32>) {
-    let ka = (*ia < ea).then(|| ent[*ia].0);
-    let kb = (*ib < eb).then(|| ent[*ib].0);
-    let k = match (ka, kb) {
-        (Some(p), Some(q)) => p.min(q),
-        (Some(k), None) | (None, Some(k)) => k,
-        (None, None) => unreachable!("called with both gradients exhausted"),
-    };
-    let da = (ka == Some(k)).then(|| {
+    if *ia < ea && (*ib >= eb || ent[*ia].0 <= ent[*ib].0) {
+        let (k, da) = ent[*ia];
         *ia += 1;
-        ent[*ia - 1].1
-    });
-    let db = (kb == Some(k)).then(|| {
+        if *ib < eb && ent[*ib].0 == k {
+            let db = ent[*ib].1;
+            *ib += 1;
+            (k, Some(da), Some(db))
+        } else {
+            (k, Some(da), None)
+        }
+    } else {
+        // `b` has the smaller key, or `a` none left.
+        let (k, db) = ent[*ib];
         *ib += 1;
-        ent[*ib - 1].1
-    });
-    (k, da, db)
+        (k, None, Some(db))
+    }
 }
 
 impl Program {
@@ -661,6 +648,7 @@ impl Program {
             max_args,
             consts: Vec::new(),
             n_orig: n as u32,
+            used: vec![false; n],
             maybe_dead: false,
         };
         // Gradients in one list: register `r`'s entries are `ent[span[r].0..span[r].1]`. A
@@ -773,6 +761,48 @@ impl Program {
                     }
                     let (mut ia, ea) = range(&span, a);
                     let (mut ib, eb) = range(&span, b);
+                    // One operand without a gradient (a parameter, a constant): the other's
+                    // entries one by one, with the partials the merge below would make.
+                    let one_sided = ia == ea || ib == eb;
+                    match bop {
+                        Binary::Add if one_sided => {
+                            let (lo, hi) = if ia == ea { (ib, eb) } else { (ia, ea) };
+                            ent.extend_from_within(lo..hi);
+                            ia = ea;
+                            ib = eb;
+                        }
+                        Binary::Sub if ib == eb => {
+                            ent.extend_from_within(ia..ea);
+                            ia = ea;
+                        }
+                        // (A `Sub` here has only `b`'s entries.)
+                        Binary::Sub | Binary::Mul | Binary::Div if one_sided => {
+                            for j in ia..ea {
+                                let (k, da) = ent[j];
+                                let dn = match bop {
+                                    Binary::Mul => em.scale(b, da),
+                                    _ => em.divide(da, b),
+                                };
+                                ent.push((k, dn));
+                            }
+                            ia = ea;
+                            for j in ib..eb {
+                                let (k, db) = ent[j];
+                                let dn = match bop {
+                                    Binary::Sub => em.neg(db),
+                                    Binary::Mul => em.scale(a, db),
+                                    _ => {
+                                        let t = em.scale(me, db);
+                                        let num = em.neg(t);
+                                        em.divide(num, b)
+                                    }
+                                };
+                                ent.push((k, dn));
+                            }
+                            ib = eb;
+                        }
+                        _ => {}
+                    }
                     let mut first: Option<u32> = None;
                     let mut second: Option<u32> = None;
                     while ia < ea || ib < eb {
@@ -947,6 +977,7 @@ impl Program {
             for &(k, v) in &ent[lo..hi] {
                 entries.push((row as u32, k));
                 let v = em.reg(v);
+                em.mark(v);
                 outputs.push(v);
             }
         }
