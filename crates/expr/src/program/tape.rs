@@ -46,8 +46,6 @@ struct Emitter {
     /// The instructions below this are the original program's (the values), the others
     /// compute partials.
     n_orig: u32,
-    /// Whether a partial (or an output) reads each value instruction directly.
-    used: Vec<bool>,
     /// Whether a partial instruction may have been made that nothing reads (a difference of
     /// equal partials, a `min`/`max` branch test both branches of which have the same partial):
     /// then a full dead-code pass runs at the end.
@@ -57,9 +55,8 @@ struct Emitter {
 impl Emitter {
     /// The program computing `outputs`, when every partial instruction is read: without the
     /// value instructions (those below `n_orig`) that no partial or output reads, directly or
-    /// through other values ([`Emitter::used`] holds the direct reads); the partials move down
-    /// after the kept values. `n_orig_extra` extra words belong to the values; `new_of` is an
-    /// empty buffer to reuse.
+    /// through other values; the partials move down after the kept values. `n_orig_extra`
+    /// extra words belong to the values; `new_of` is an empty buffer to reuse.
     fn finish(
         mut self,
         mut outputs: Vec<u32>,
@@ -67,7 +64,46 @@ impl Emitter {
         mut new_of: Vec<u32>,
     ) -> Program {
         let n_orig = self.n_orig as usize;
-        let mut used = std::mem::take(&mut self.used);
+        // `new_of[i] == 0`: value `i` is not read (yet); later its new register.
+        new_of.resize(n_orig, 0);
+        {
+            let mut mark = |r: u32| {
+                if let Some(m) = new_of.get_mut(r as usize) {
+                    *m = 1;
+                }
+            };
+            let mut x = n_orig_extra;
+            for ins in &self.instrs[n_orig..] {
+                match ins.op {
+                    Op::Const | Op::Load(_) | Op::Time => {}
+                    Op::Unary(_) => mark(ins.a),
+                    Op::Binary(_) => {
+                        mark(ins.a);
+                        mark(ins.b);
+                    }
+                    Op::Rel(_) => {
+                        mark(ins.a);
+                        mark(ins.b);
+                        x += 1;
+                    }
+                    Op::Select => {
+                        mark(ins.a);
+                        mark(ins.b);
+                        mark(self.extra[x]);
+                        x += 1;
+                    }
+                    Op::Call => {
+                        for &r in &self.call_args[ins.a as usize..(ins.a + ins.b) as usize] {
+                            mark(r);
+                        }
+                        x += 1;
+                    }
+                }
+            }
+            for &o in &outputs {
+                mark(o);
+            }
+        }
         // Values read by read values are read (operands have smaller indices).
         let mut x = n_orig_extra;
         for i in (0..n_orig).rev() {
@@ -78,31 +114,29 @@ impl Emitter {
             } else {
                 0
             };
-            if !used[i] {
+            if new_of[i] == 0 {
                 continue;
             }
             match op {
                 Op::Const | Op::Load(_) | Op::Time => {}
-                Op::Unary(_) => used[a as usize] = true,
+                Op::Unary(_) => new_of[a as usize] = 1,
                 Op::Binary(_) | Op::Rel(_) => {
-                    used[a as usize] = true;
-                    used[b as usize] = true;
+                    new_of[a as usize] = 1;
+                    new_of[b as usize] = 1;
                 }
                 Op::Select => {
-                    used[a as usize] = true;
-                    used[b as usize] = true;
-                    used[extra as usize] = true;
+                    new_of[a as usize] = 1;
+                    new_of[b as usize] = 1;
+                    new_of[extra as usize] = 1;
                 }
                 Op::Call => {
                     for &r in &self.call_args[a as usize..(a + b) as usize] {
-                        used[r as usize] = true;
+                        new_of[r as usize] = 1;
                     }
                 }
             }
         }
-        // The read values, compacted in place (a kept one only moves down); `new_of[i]`: the
-        // new register of value `i` when it is kept.
-        new_of.resize(n_orig, u32::MAX);
+        // The read values, compacted in place (a kept one only moves down).
         let mut call_args = Vec::new();
         let mut max_args = 0;
         let (mut k, mut xk, mut x) = (0usize, 0usize, 0usize);
@@ -114,7 +148,7 @@ impl Emitter {
             } else {
                 0
             };
-            if !used[i] {
+            if new_of[i] == 0 {
                 continue;
             }
             let r = |v: u32| new_of[v as usize];
@@ -152,7 +186,6 @@ impl Emitter {
         // Every partial is kept: a register at or above `n_orig` moves down by `shift`. They are
         // renumbered where they are, then moved down in one copy.
         let shift = (n_orig - k) as u32;
-        drop(used);
         let r = |v: u32| match new_of.get(v as usize) {
             Some(&n) => n,
             None => v - shift,
@@ -240,14 +273,6 @@ fn has_extra(op: Op) -> bool {
 }
 
 impl Emitter {
-    /// Notes that a partial reads register `r`.
-    #[inline(always)]
-    fn mark(&mut self, r: u32) {
-        if let Some(u) = self.used.get_mut(r as usize) {
-            *u = true;
-        }
-    }
-
     #[inline]
     fn push(&mut self, op: Op, a: u32, b: u32) -> u32 {
         let r = self.instrs.len() as u32;
@@ -278,22 +303,17 @@ impl Emitter {
 
     #[inline]
     fn unary(&mut self, op: Unary, a: u32) -> u32 {
-        self.mark(a);
         self.push(Op::Unary(op), a, 0)
     }
 
     #[inline]
     fn binary(&mut self, op: Binary, a: u32, b: u32) -> u32 {
-        self.mark(a);
-        self.mark(b);
         self.push(Op::Binary(op), a, b)
     }
 
     /// The branch test `a < b` (`min`) or `a > b` (`max`), evaluated live.
     #[inline]
     fn relation(&mut self, op: RelOp, a: u32, b: u32) -> u32 {
-        self.mark(a);
-        self.mark(b);
         self.extra.push(u32::MAX);
         self.push(Op::Rel(op), a, b)
     }
@@ -368,9 +388,6 @@ impl Emitter {
             Some(v) => self.reg(v),
             None => self.constant(0.0),
         };
-        self.mark(c);
-        self.mark(a);
-        self.mark(b);
         self.extra.push(b);
         Some(self.push(Op::Select, c, a))
     }
@@ -378,10 +395,6 @@ impl Emitter {
     /// A call of `f` on the argument registers `call_args[start..start + len]` of this program.
     #[inline]
     fn call(&mut self, f: u32, start: u32, len: u32) -> u32 {
-        for k in start..start + len {
-            let r = self.call_args[k as usize];
-            self.mark(r);
-        }
         self.extra.push(f);
         self.push(Op::Call, start, len)
     }
@@ -648,7 +661,6 @@ impl Program {
             max_args,
             consts: Vec::new(),
             n_orig: n as u32,
-            used: vec![false; n],
             maybe_dead: false,
         };
         // Gradients in one list: register `r`'s entries are `ent[span[r].0..span[r].1]`. A
@@ -977,7 +989,6 @@ impl Program {
             for &(k, v) in &ent[lo..hi] {
                 entries.push((row as u32, k));
                 let v = em.reg(v);
-                em.mark(v);
                 outputs.push(v);
             }
         }
