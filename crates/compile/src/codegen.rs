@@ -381,36 +381,40 @@ pub fn generate(
     // The entries as `(row, column)` pairs in output order: the `dF/dy` entries, then the
     // `dF/dy'` ones (in 32 bits: millions of entries for a large model); each part's outputs
     // are scattered to their places in that order.
-    let mut y_entries: Vec<(u32, u32)> = Vec::new();
-    let mut yp_entries: Vec<(u32, u32)> = Vec::new();
+    // Sized exactly, and each part's destinations made in place: a large model's entries take
+    // tens of megabytes.
     let total: usize = tape.iter().map(|p| p.entries.len()).sum();
-    let mut dest = vec![0u32; total];
+    let n_y = tape
+        .iter()
+        .flat_map(|p| p.entries.iter())
+        .filter(|&&(_, key)| (key as usize) < n)
+        .count();
+    let mut y_entries: Vec<(u32, u32)> = Vec::with_capacity(n_y);
+    let mut yp_entries: Vec<(u32, u32)> = Vec::with_capacity(total - n_y);
+    let mut dests: Vec<Vec<u32>> = tape.iter().map(|p| vec![0; p.entries.len()]).collect();
     for want_y in [true, false] {
-        let all = tape.iter().flat_map(|p| p.entries.iter());
-        for (k, &(row, key)) in all.enumerate() {
-            let is_y = (key as usize) < n;
-            if is_y != want_y {
-                continue;
-            }
-            dest[k] = (y_entries.len() + yp_entries.len()) as u32;
-            if is_y {
-                y_entries.push((row, key));
-            } else {
-                yp_entries.push((row, key - n as u32));
+        for (part, dest) in tape.iter().zip(&mut dests) {
+            for (d, &(row, key)) in dest.iter_mut().zip(&part.entries) {
+                let is_y = (key as usize) < n;
+                if is_y != want_y {
+                    continue;
+                }
+                *d = (y_entries.len() + yp_entries.len()) as u32;
+                if is_y {
+                    y_entries.push((row, key));
+                } else {
+                    yp_entries.push((row, key - n as u32));
+                }
             }
         }
     }
     let mut jacobian = Vec::with_capacity(tape.len());
-    let mut at = 0;
-    for part in tape {
-        let len = part.entries.len();
+    for (part, dest) in tape.into_iter().zip(dests) {
         jacobian.push(JacobianPart {
             program: part.program,
-            dest: dest[at..at + len].to_vec(),
+            dest,
         });
-        at += len;
     }
-    drop(dest);
     // The CSC pattern: the rows of each column by a counting sort into one array (instead of a
     // vector per column), then sorted and deduplicated per column (a `dF/dy` and a `dF/dy'` entry
     // of the same row and column share a position).

@@ -272,6 +272,41 @@ fn has_extra(op: Op) -> bool {
     matches!(op, Op::Rel(_) | Op::Select | Op::Call)
 }
 
+/// Sets `last[r]` to the last of `instrs` that reads register `r` (left alone for registers
+/// none reads).
+fn last_uses(instrs: &[Instr], extra: &[u32], call_args: &[u32], last: &mut [u32]) {
+    let mut x = 0;
+    for (i, ins) in instrs.iter().enumerate() {
+        let i = i as u32;
+        let Instr { op, a, b } = *ins;
+        match op {
+            Op::Const | Op::Load(_) | Op::Time => {}
+            Op::Unary(_) => last[a as usize] = i,
+            Op::Binary(_) => {
+                last[a as usize] = i;
+                last[b as usize] = i;
+            }
+            Op::Rel(_) => {
+                last[a as usize] = i;
+                last[b as usize] = i;
+                x += 1;
+            }
+            Op::Select => {
+                last[a as usize] = i;
+                last[b as usize] = i;
+                last[extra[x] as usize] = i;
+                x += 1;
+            }
+            Op::Call => {
+                for &r in &call_args[a as usize..(a + b) as usize] {
+                    last[r as usize] = i;
+                }
+                x += 1;
+            }
+        }
+    }
+}
+
 impl Emitter {
     #[inline]
     fn push(&mut self, op: Op, a: u32, b: u32) -> u32 {
@@ -579,15 +614,13 @@ impl Program {
         // The marks, then (below) the register of each live instruction in the new program.
         let mut map = self.row_marks(rows, &mut funcs, &mut partial_funcs);
         let n = map.iter().filter(|&&m| m != 0).count();
-        // The live instructions, renumbered; for each, the last one reading it (`u32::MAX`
-        // for outputs, 0 for registers nothing reads), and whether it needs its gradient.
+        // The live instructions, renumbered, and whether each needs its gradient.
         // Partials are a few times as many as the values: the capacity is a guess (pages
         // beyond what is used are never touched).
         let mut instrs: Vec<Instr> = Vec::with_capacity(4 * n + 16);
         let mut extra: Vec<u32> = Vec::new();
         let mut call_args: Vec<u32> = Vec::new();
         let mut max_args = 0;
-        let mut last_use = vec![0u32; n];
         let mut grad = Bits::new(n);
         let mut x = 0;
         for i in 0..self.instrs.len() {
@@ -612,13 +645,10 @@ impl Program {
                 Op::Const | Op::Load(_) | Op::Time => Instr::new(op, a, b),
                 Op::Unary(_) => {
                     let a = pos(a);
-                    last_use[a as usize] = me;
                     Instr::new(op, a, 0)
                 }
                 Op::Binary(_) | Op::Rel(_) => {
                     let (a, b) = (pos(a), pos(b));
-                    last_use[a as usize] = me;
-                    last_use[b as usize] = me;
                     if matches!(op, Op::Rel(_)) {
                         extra.push(ex);
                     }
@@ -626,9 +656,6 @@ impl Program {
                 }
                 Op::Select => {
                     let (a, b, e) = (pos(a), pos(b), pos(ex));
-                    last_use[a as usize] = me;
-                    last_use[b as usize] = me;
-                    last_use[e as usize] = me;
                     extra.push(e);
                     Instr::new(op, a, b)
                 }
@@ -636,7 +663,6 @@ impl Program {
                     let start = call_args.len() as u32;
                     for &r in &self.call_args[a as usize..(a + b) as usize] {
                         let r = pos(r);
-                        last_use[r as usize] = me;
                         call_args.push(r);
                     }
                     max_args = max_args.max(b as usize);
@@ -648,10 +674,16 @@ impl Program {
             map[i] = me;
         }
         let rows: Vec<u32> = rows.iter().map(|&o| map[o as usize]).collect();
+        // For each instruction the last one reading it (`u32::MAX` for outputs, 0 for registers
+        // nothing reads), in the buffer of the marks (a word per instruction of the whole
+        // program, so no fresh memory).
+        let mut last_use = map;
+        last_use.clear();
+        last_use.resize(n, 0);
+        last_uses(&instrs, &extra, &call_args, &mut last_use);
         for &o in &rows {
             last_use[o as usize] = u32::MAX;
         }
-        drop(map);
         let n_orig_extra = extra.len();
         let mut em = Emitter {
             instrs,
@@ -981,9 +1013,18 @@ impl Program {
                 compact_at = (2 * k).max(min_compact);
             }
         }
-        // The partials of every output, in output order.
-        let mut entries = Vec::new();
-        let mut outputs = Vec::new();
+        // The partials of every output, in output order (the outputs in the buffer of `alive`).
+        let total: usize = rows
+            .iter()
+            .map(|&r| {
+                let (lo, hi) = range(&span, r);
+                hi - lo
+            })
+            .sum();
+        let mut entries = Vec::with_capacity(total);
+        let mut outputs = std::mem::take(&mut alive);
+        outputs.clear();
+        outputs.reserve(total);
         for (row, &r) in rows.iter().enumerate() {
             let (lo, hi) = range(&span, r);
             for &(k, v) in &ent[lo..hi] {
