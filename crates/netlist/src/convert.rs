@@ -92,9 +92,10 @@ pub fn parse_path(s: &str) -> Result<Vec<PathSegment>, (usize, String)> {
 
 /// [`parse_path`] into the segments a [`PortPath`] keeps.
 pub(crate) fn parse_segments(s: &str) -> Result<Segments, (usize, String)> {
-    // With room for exactly the segments there are: the netlist keeps them, inline up to two.
-    let mut segs = Segments::with_capacity(s.bytes().filter(|&b| b == b'.').count() + 1);
+    let mut segs = Segments::default();
     path_segments(s, |seg| segs.push(seg))?;
+    // The netlist keeps them: no spare room (more than two are rare).
+    segs.shrink_to_fit();
     Ok(segs)
 }
 
@@ -1541,7 +1542,7 @@ impl<'c, 'a, 't> ModelSink<'c, 'a, 't> {
     }
 }
 
-impl<'t> Sink<'t> for ModelSink<'_, '_, 't> {
+impl<'a: 't, 't> Sink<'t> for ModelSink<'_, 'a, 't> {
     fn stream(&mut self, field: &str, opening: Opening) -> bool {
         self.streaming = match field {
             "components" => {
@@ -1574,43 +1575,47 @@ impl<'t> Sink<'t> for ModelSink<'_, '_, 't> {
         }
     }
 
-    fn fast_entry(&mut self, key: SVal<'t>, pos: usize) -> Result<usize, SVal<'t>> {
-        // `entry` would check the key (duplicates) and its identifier, then convert the value:
-        // the value is converted first here, which is the same when that emits nothing.
-        let ok = self.fast
-            && self.streaming == Some(Streamed::Components)
-            && matches!(&key.kind, SKind::Str(k) if is_identifier(k));
-        let Some((mut c, end)) = ok
-            .then(|| fast::component(self.ctx.src, self.ctx.file, pos, &mut self.scratch))
-            .flatten()
-        else {
-            return Err(key);
-        };
-        if let Some(k) = self
-            .ctx
-            .streamed_key(&mut self.keys, key, "`components`", "")
-        {
-            c.name = k;
-            self.model.components.push(c);
+    fn fast_entries(&mut self, pos: usize) -> Option<usize> {
+        if !self.fast || self.streaming != Some(Streamed::Components) {
+            return None;
         }
+        let (ctx, keys, model) = (&mut *self.ctx, &mut self.keys, &mut self.model);
+        let src: &'t str = ctx.src;
         #[cfg(test)]
-        {
-            self.fast_hits += 1;
-        }
-        Ok(end)
+        let hits = &mut self.fast_hits;
+        fast::entries(src, ctx.file, pos, &mut self.scratch, |key, span, mut c| {
+            // `entry` would check the key (duplicates) and its identifier (it is one), then
+            // convert the value: that it was converted first changes nothing, as that emitted
+            // nothing.
+            let key = SVal {
+                kind: SKind::Str(Cow::Borrowed(key)),
+                span,
+            };
+            if let Some(k) = ctx.streamed_key(keys, key, "`components`", "") {
+                c.name = k;
+                model.components.push(c);
+            }
+            #[cfg(test)]
+            {
+                *hits += 1;
+            }
+        })
     }
 
-    fn fast_item(&mut self, pos: usize) -> Option<usize> {
+    fn fast_items(&mut self, pos: usize) -> Option<usize> {
         if !self.fast || self.streaming != Some(Streamed::Connections) {
             return None;
         }
-        let (c, end) = fast::connection(self.ctx.src, self.ctx.file, pos, &mut self.scratch)?;
-        self.model.connections.push(c);
+        let model = &mut self.model;
         #[cfg(test)]
-        {
-            self.fast_hits += 1;
-        }
-        Some(end)
+        let hits = &mut self.fast_hits;
+        fast::connections(self.ctx.src, self.ctx.file, pos, |c| {
+            model.connections.push(c);
+            #[cfg(test)]
+            {
+                *hits += 1;
+            }
+        })
     }
 }
 

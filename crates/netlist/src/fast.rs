@@ -27,7 +27,6 @@ use crate::syntax::plain_decimal;
 pub(crate) struct Scratch {
     bindings: Vec<Binding>,
     names: Vec<Name>,
-    paths: Vec<PortPath>,
 }
 
 /// Moves the items of `scratch` into a vector of exactly their number.
@@ -190,21 +189,72 @@ impl<'a> Cur<'a> {
     }
 }
 
-/// The component whose `(...)` value starts at `pos`, and the offset after it, if it has the
-/// common shape (see the module documentation): a `type`, optional `params`, `start`, `fixed`
-/// (each name with a start value) and `doc`. Its name is left empty, for the caller to set.
-pub(crate) fn component(
-    src: &str,
+/// Takes the entries `"name": (...)` of a `components` map from byte `pos` on, as long as they
+/// have the common shape (see [`component`]): each to `take` with its name, its span and the
+/// component (name still empty). Returns the offset after the last value taken (the `,` after
+/// it is left to the parser), `None` if none was taken.
+pub(crate) fn entries<'t>(
+    src: &'t str,
     file: FileId,
     pos: usize,
     scratch: &mut Scratch,
-) -> Option<(Component, usize)> {
+    mut take: impl FnMut(&'t str, Span, Component),
+) -> Option<usize> {
     let mut cur = Cur {
         src,
         b: src.as_bytes(),
         pos,
         file,
     };
+    let mut taken = None;
+    while let Some((key, span)) = cur.string().filter(|(k, _)| is_identifier(k)) {
+        if cur.eat(b':').is_none() {
+            break;
+        }
+        let Some(c) = component(&mut cur, scratch) else {
+            break;
+        };
+        take(key, span, c);
+        taken = Some(cur.pos);
+        if cur.eat(b',').is_none() {
+            break;
+        }
+    }
+    taken
+}
+
+/// Takes the connection sets `[...]` of a `connections` list from byte `pos` on, as long as
+/// [`connection`] can, each to `take`. Returns the offset after the last set taken (the `,`
+/// after it is left to the parser), `None` if none was taken.
+pub(crate) fn connections(
+    src: &str,
+    file: FileId,
+    pos: usize,
+    mut take: impl FnMut(Connection),
+) -> Option<usize> {
+    let mut cur = Cur {
+        src,
+        b: src.as_bytes(),
+        pos,
+        file,
+    };
+    let mut taken = None;
+    while let Some(c) = connection(&mut cur) {
+        take(c);
+        taken = Some(cur.pos);
+        if cur.eat(b',').is_none() {
+            break;
+        }
+    }
+    taken
+}
+
+/// The component whose `(...)` value is next, if it has the common shape (see the module
+/// documentation): a `type`, optional `params`, `start`, `fixed` (each name with a start value)
+/// and `doc`. Its name is left empty, for the caller to set.
+fn component(cur: &mut Cur, scratch: &mut Scratch) -> Option<Component> {
+    cur.peek()?;
+    let pos = cur.pos;
     cur.eat(b'(')?;
     let mut c = Component {
         name: Spanned::new(String::new(), Span::default()),
@@ -254,30 +304,22 @@ pub(crate) fn component(
     {
         return None;
     }
-    c.span = Span::new(file, pos, cur.pos);
-    Some((c, cur.pos))
+    c.span = Span::new(cur.file, pos, cur.pos);
+    Some(c)
 }
 
-/// The connection set whose `[...]` starts at `pos`, and the offset after it, if all its paths
-/// are plain strings that are well-formed paths.
-pub(crate) fn connection(
-    src: &str,
-    file: FileId,
-    pos: usize,
-    scratch: &mut Scratch,
-) -> Option<(Connection, usize)> {
-    let mut cur = Cur {
-        src,
-        b: src.as_bytes(),
-        pos,
-        file,
-    };
+/// The connection set `[...]` that is next, if all its paths are plain strings that are
+/// well-formed paths.
+fn connection(cur: &mut Cur) -> Option<Connection> {
+    cur.peek()?;
+    let pos = cur.pos;
     cur.eat(b'[')?;
-    scratch.paths.clear();
+    // Room for the usual two paths, made exact below if there are more or fewer.
+    let mut paths = Vec::with_capacity(2);
     while !cur.closes(b']')? {
         let (text, span) = cur.string()?;
         let segments = parse_segments(text).ok()?;
-        scratch.paths.push(PortPath {
+        paths.push(PortPath {
             text: text.to_string(),
             span,
             segments,
@@ -285,12 +327,9 @@ pub(crate) fn connection(
         });
         cur.separator(b']')?;
     }
-    let paths = exact(&mut scratch.paths);
-    Some((
-        Connection {
-            span: Span::new(file, pos, cur.pos),
-            paths,
-        },
-        cur.pos,
-    ))
+    paths.shrink_to_fit();
+    Some(Connection {
+        span: Span::new(cur.file, pos, cur.pos),
+        paths,
+    })
 }

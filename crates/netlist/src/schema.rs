@@ -162,6 +162,13 @@ impl Segments {
         })
     }
 
+    /// Frees spare room.
+    pub(crate) fn shrink_to_fit(&mut self) {
+        if let SegmentsRepr::Heap(v) = &mut self.0 {
+            v.shrink_to_fit();
+        }
+    }
+
     /// Appends a segment.
     pub(crate) fn push(&mut self, seg: PathSegment) {
         match &mut self.0 {

@@ -123,17 +123,18 @@ pub(crate) trait Sink<'a> {
     fn entry(&mut self, key: SVal<'a>, value: &SVal<'a>);
     /// One item of the streamed list (the parser reuses its vectors afterwards).
     fn item(&mut self, item: &SVal<'a>);
-    /// Offers the value of the streamed map's entry with key `key`, which starts at byte `pos`
-    /// of the text, to be taken straight from the text: `Ok(end)` if the sink took the whole
-    /// entry (the text up to `end` is a value this parser accepts without making the file not
-    /// plain, and the sink did what [`Sink::entry`] would have done with it), else `Err(key)`
-    /// without any effect, and the value is parsed as usual.
-    fn fast_entry(&mut self, key: SVal<'a>, pos: usize) -> Result<usize, SVal<'a>> {
+    /// Offers the text from byte `pos` on, where an entry of the streamed map starts, to be
+    /// taken straight from the text: the sink takes as many entries as it can (with the `,`
+    /// between them, not the one after the last) and returns the offset after the last value it
+    /// took; the parser goes on from there as if it had parsed those entries and given them to
+    /// [`Sink::entry`]. Each entry taken is text this parser accepts without making the file not
+    /// plain, and the sink does with it what [`Sink::entry`] would. `None` if it took nothing.
+    fn fast_entries(&mut self, pos: usize) -> Option<usize> {
         let _ = pos;
-        Err(key)
+        None
     }
-    /// [`Sink::fast_entry`] for an item of the streamed list starting at `pos`.
-    fn fast_item(&mut self, pos: usize) -> Option<usize> {
+    /// [`Sink::fast_entries`] for the items of the streamed list.
+    fn fast_items(&mut self, pos: usize) -> Option<usize> {
         let _ = pos;
         None
     }
@@ -829,8 +830,8 @@ impl<'a> Parser<'a, '_> {
         ))
     }
 
-    /// Continues after a value the sink took from the text (see [`Sink::fast_entry`]), which
-    /// ends at `end`: as if its tokens had been consumed one by one.
+    /// Continues after the text the sink took (see [`Sink::fast_entries`]), which ends at `end`:
+    /// as if its tokens had been consumed one by one.
     fn resume(&mut self, end: usize) -> PResult<()> {
         self.lex.pos = end;
         let (tok, span) = self.lex.next()?;
@@ -1024,25 +1025,20 @@ impl<'a> Parser<'a, '_> {
         self.bump()?;
         let kind = if opening == Opening::Map {
             while !matches!(self.tok, Tok::RBrace) {
-                let k = self.element(depth + 1)?;
-                if !matches!(k.kind, SKind::Str(_)) {
-                    self.lex.plain = false;
-                }
-                self.expect(Tok::Colon, "`:` after map key")?;
                 let at = self.span.start;
-                let fast = match self.sink.as_mut() {
-                    Some(sink) => sink.fast_entry(k, at),
-                    None => Err(k),
-                };
-                match fast {
-                    Ok(end) => self.resume(end)?,
-                    Err(k) => {
-                        let mut v = self.value(depth + 1)?;
-                        if let Some(sink) = self.sink.as_mut() {
-                            sink.entry(k, &v);
-                        }
-                        self.pool.recycle(&mut v.kind);
+                if let Some(end) = self.sink.as_mut().and_then(|sink| sink.fast_entries(at)) {
+                    self.resume(end)?;
+                } else {
+                    let k = self.element(depth + 1)?;
+                    if !matches!(k.kind, SKind::Str(_)) {
+                        self.lex.plain = false;
                     }
+                    self.expect(Tok::Colon, "`:` after map key")?;
+                    let mut v = self.value(depth + 1)?;
+                    if let Some(sink) = self.sink.as_mut() {
+                        sink.entry(k, &v);
+                    }
+                    self.pool.recycle(&mut v.kind);
                 }
                 if matches!(self.tok, Tok::Comma) {
                     self.bump()?;
@@ -1054,7 +1050,7 @@ impl<'a> Parser<'a, '_> {
         } else {
             while !matches!(self.tok, Tok::RBracket) {
                 let at = self.span.start;
-                if let Some(end) = self.sink.as_mut().and_then(|sink| sink.fast_item(at)) {
+                if let Some(end) = self.sink.as_mut().and_then(|sink| sink.fast_items(at)) {
                     self.resume(end)?;
                 } else {
                     let mut item = self.value(depth + 1)?;
