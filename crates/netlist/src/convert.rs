@@ -841,16 +841,10 @@ impl<'a> Ctx<'a> {
         let cname = name.value.as_str();
         let what = Named("component", cname);
         let fields = self.fields(v, what, cname, COMPONENT_FIELDS, None)?;
-        let mut c = Component {
-            name: Spanned::new(String::new(), name.span),
-            span: v.span,
-            kind: None,
-            params: Vec::new(),
-            start: Vec::new(),
-            fixed: Vec::new(),
-            state_select: Vec::new(),
-            doc: None,
-        };
+        // Collected in vectors, kept as boxed slices (see `Component`).
+        let (mut params, mut start, mut fixed, mut state_select) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut kind, mut doc) = (None, None);
         let mut ty: Option<(Span, Spanned<String>)> = None;
         let mut file: Option<(Span, Spanned<String>)> = None;
         for f in &fields {
@@ -862,7 +856,7 @@ impl<'a> Ctx<'a> {
                 "file" => file = self.string(val, "`file`", cname).map(|s| (f.name_span, s)),
                 "params" => {
                     // Exact capacity (for a well-formed map): the netlist keeps these vectors.
-                    c.params = Vec::with_capacity(map_len(val));
+                    params = Vec::with_capacity(map_len(val));
                     self.map_each(
                         val,
                         format_args!("`params` of {what}"),
@@ -871,13 +865,13 @@ impl<'a> Ctx<'a> {
                             let p = Join(cname, &k.value);
                             ctx.check_ident(&k, "parameter", p);
                             if let Some(value) = ctx.value(pv, Named("parameter", &k.value), p) {
-                                c.params.push(Binding { name: k, value });
+                                params.push(Binding { name: k, value });
                             }
                         },
                     );
                 }
                 "start" => {
-                    c.start = Vec::with_capacity(map_len(val));
+                    start = Vec::with_capacity(map_len(val));
                     self.map_each(
                         val,
                         format_args!("`start` of {what}"),
@@ -890,17 +884,17 @@ impl<'a> Ctx<'a> {
                             }
                             if let Some(value) = ctx.value(pv, Named("start value of", &k.value), p)
                             {
-                                c.start.push(Binding { name: k, value });
+                                start.push(Binding { name: k, value });
                             }
                         },
                     );
                 }
                 "fixed" => {
                     let items = self.list(val, format_args!("`fixed` of {what}"), cname);
-                    c.fixed = Vec::with_capacity(items.len());
+                    fixed = Vec::with_capacity(items.len());
                     for fv in items {
                         if let Some(s) = self.string(fv, "a variable name", cname) {
-                            c.fixed.push(s);
+                            fixed.push(s);
                         }
                     }
                 }
@@ -912,19 +906,19 @@ impl<'a> Ctx<'a> {
                         |ctx, k, sv| {
                             let p = Join(cname, &k.value);
                             if let Some(ss) = ctx.state_select(sv, p) {
-                                c.state_select.push((k, ss));
+                                state_select.push((k, ss));
                             }
                         },
                     );
                 }
-                "doc" => c.doc = self.doc(val, cname),
+                "doc" => doc = self.doc(val, cname),
                 _ => {}
             }
         }
         match (ty, file) {
-            (Some((_, t)), None) => c.kind = Some(ComponentKind::Type(t)),
+            (Some((_, t)), None) => kind = Some(ComponentKind::Type(t)),
             (None, Some((_, p))) => {
-                c.kind = Some(ComponentKind::File {
+                kind = Some(ComponentKind::File {
                     path: p,
                     file: None,
                 })
@@ -949,9 +943,9 @@ impl<'a> Ctx<'a> {
             }
         }
         // fixed names must have a start value
-        for fx in &c.fixed {
-            if !c.start.iter().any(|b| b.name.value == fx.value) {
-                let cands: Vec<&str> = c.start.iter().map(|b| b.name.value.as_str()).collect();
+        for fx in &fixed {
+            if !start.iter().any(|b| b.name.value == fx.value) {
+                let cands: Vec<&str> = start.iter().map(|b| b.name.value.as_str()).collect();
                 let hint = match did_you_mean(&fx.value, &cands) {
                     Some(s) => format!(
                         "did you mean `{s}`? or add `start: {{ \"{}\": ... }}`",
@@ -969,8 +963,16 @@ impl<'a> Ctx<'a> {
                 .hint = Some(hint);
             }
         }
-        c.name = name;
-        Some(c)
+        Some(Component {
+            name,
+            span: v.span,
+            kind,
+            params: params.into_boxed_slice(),
+            start: start.into_boxed_slice(),
+            fixed: fixed.into_boxed_slice(),
+            state_select: state_select.into_boxed_slice(),
+            doc: doc.map(Box::new),
+        })
     }
 
     fn function(&mut self, name: Name, v: &SVal) -> Option<FunctionDef> {

@@ -21,19 +21,19 @@ use crate::schema::{
 use crate::span::{FileId, Span, Spanned};
 use crate::syntax::plain_decimal;
 
-/// Vectors reused between entries, so that the vectors kept in the netlist can be allocated with
-/// their exact length (the general conversion allocates them exactly too).
+/// Vectors reused between entries, so that the slices kept in the netlist are allocated once, with
+/// their length.
 #[derive(Default)]
 pub(crate) struct Scratch {
     bindings: Vec<Binding>,
     names: Vec<Name>,
 }
 
-/// Moves the items of `scratch` into a vector of exactly their number.
-fn exact<T>(scratch: &mut Vec<T>) -> Vec<T> {
+/// Moves the items of `scratch` into a boxed slice.
+fn exact<T>(scratch: &mut Vec<T>) -> Box<[T]> {
     let mut v = Vec::with_capacity(scratch.len());
     v.append(scratch);
-    v
+    v.into_boxed_slice()
 }
 
 /// A position in the text, reading the tokens of the plain subset.
@@ -158,7 +158,7 @@ impl<'a> Cur<'a> {
 
     /// A map `{ "name": value, ... }` of parameter or start values with identifier keys, none
     /// repeated, into `scratch` (emptied first).
-    fn bindings(&mut self, scratch: &mut Vec<Binding>) -> Option<Vec<Binding>> {
+    fn bindings(&mut self, scratch: &mut Vec<Binding>) -> Option<Box<[Binding]>> {
         scratch.clear();
         self.eat(b'{')?;
         while !self.closes(b'}')? {
@@ -178,7 +178,7 @@ impl<'a> Cur<'a> {
     }
 
     /// A list `["name", ...]` of strings, into `scratch` (emptied first).
-    fn names(&mut self, scratch: &mut Vec<Name>) -> Option<Vec<Name>> {
+    fn names(&mut self, scratch: &mut Vec<Name>) -> Option<Box<[Name]>> {
         scratch.clear();
         self.eat(b'[')?;
         while !self.closes(b']')? {
@@ -260,10 +260,10 @@ fn component(cur: &mut Cur, scratch: &mut Scratch) -> Option<Component> {
         name: Spanned::new(String::new(), Span::default()),
         span: Span::default(),
         kind: None,
-        params: Vec::new(),
-        start: Vec::new(),
-        fixed: Vec::new(),
-        state_select: Vec::new(),
+        params: Box::default(),
+        start: Box::default(),
+        fixed: Box::default(),
+        state_select: Box::default(),
         doc: None,
     };
     let mut ty = None;
@@ -289,7 +289,7 @@ fn component(cur: &mut Cur, scratch: &mut Scratch) -> Option<Component> {
             2 => c.params = cur.bindings(&mut scratch.bindings)?,
             4 => c.start = cur.bindings(&mut scratch.bindings)?,
             8 => c.fixed = cur.names(&mut scratch.names)?,
-            _ => c.doc = Some(cur.owned()?),
+            _ => c.doc = Some(Box::new(cur.owned()?)),
         }
         cur.separator(b')')?;
         if cur.closes(b')')? {

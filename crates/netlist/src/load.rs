@@ -742,8 +742,8 @@ mod tests {
                 let caps: Vec<_> = m
                     .components
                     .iter()
-                    .map(|c| (c.params.capacity(), c.start.capacity(), c.fixed.capacity()))
-                    .chain(m.connections.iter().map(|c| (c.paths.capacity(), 0, 0)))
+                    .map(|c| c.params.len() + c.start.len() + c.fixed.len())
+                    .chain(m.connections.iter().map(|c| c.paths.capacity()))
                     .collect();
                 format!("plain: {}\n{m:#?}\n{diags:#?}\n{caps:?}", p.plain)
             }

@@ -353,15 +353,15 @@ pub struct Component {
     /// `type` or `file`; `None` only if the file had an error here (both or neither given).
     pub kind: Option<ComponentKind>,
     /// `params: { name: value }`.
-    pub params: Vec<Binding>,
+    pub params: Box<[Binding]>,
     /// `start: { var: value }`.
-    pub start: Vec<Binding>,
+    pub start: Box<[Binding]>,
     /// `fixed: [var, ...]`: start values that are fixed (initial equations).
-    pub fixed: Vec<Name>,
+    pub fixed: Box<[Name]>,
     /// `state_select: { var: "prefer" }`.
-    pub state_select: Vec<(Name, Spanned<StateSelect>)>,
-    /// Optional documentation.
-    pub doc: Option<Spanned<String>>,
+    pub state_select: Box<[(Name, Spanned<StateSelect>)]>,
+    /// Optional documentation (boxed: rarely given, and a large netlist has many components).
+    pub doc: Option<Box<Spanned<String>>>,
 }
 
 /// An exposed port (`ports:` entry of a model): `"inlet": "R1.p"`.
