@@ -594,7 +594,7 @@ impl<'a> Ctx<'a> {
             }
         };
         PortPath {
-            text: s.value,
+            text: PathText::from(s.value),
             span: s.span,
             segments,
             component: None,

@@ -16,7 +16,7 @@
 
 use crate::convert::{is_identifier, parse_segments};
 use crate::schema::{
-    Binding, Component, ComponentKind, Connection, Name, PortPath, Value, ValueKind,
+    Binding, Component, ComponentKind, Connection, Name, PathText, PortPath, Value, ValueKind,
 };
 use crate::span::{FileId, Span, Spanned};
 use crate::syntax::plain_decimal;
@@ -320,7 +320,7 @@ fn connection(cur: &mut Cur) -> Option<Connection> {
         let (text, span) = cur.string()?;
         let segments = parse_segments(text).ok()?;
         paths.push(PortPath {
-            text: text.to_string(),
+            text: PathText::from(text),
             span,
             segments,
             component: None,

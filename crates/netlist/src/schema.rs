@@ -242,11 +242,135 @@ impl<'a> IntoIterator for &'a Segments {
     }
 }
 
+/// Paths up to this many bytes are kept inline in a [`PathText`].
+const INLINE_TEXT: usize = 22;
+
+/// The text of a [`PortPath`], read like a `str`. Kept inline up to 22 bytes (connection paths
+/// like `P12.outlet`): most paths need no allocation of their own.
+#[derive(Clone)]
+pub struct PathText(TextRepr);
+
+#[derive(Clone)]
+enum TextRepr {
+    Inline(u8, [u8; INLINE_TEXT]),
+    Heap(Box<str>),
+}
+
+impl PathText {
+    /// The text.
+    pub fn as_str(&self) -> &str {
+        match &self.0 {
+            // Always a whole `str` copied in (see `From<&str>`): valid UTF-8.
+            TextRepr::Inline(n, b) => std::str::from_utf8(&b[..*n as usize]).unwrap_or_default(),
+            TextRepr::Heap(s) => s,
+        }
+    }
+
+    /// The bytes of the text (without the check of [`PathText::as_str`]).
+    fn bytes(&self) -> &[u8] {
+        match &self.0 {
+            TextRepr::Inline(n, b) => &b[..*n as usize],
+            TextRepr::Heap(s) => s.as_bytes(),
+        }
+    }
+}
+
+impl From<&str> for PathText {
+    fn from(s: &str) -> Self {
+        if s.len() <= INLINE_TEXT {
+            let mut b = [0; INLINE_TEXT];
+            b[..s.len()].copy_from_slice(s.as_bytes());
+            PathText(TextRepr::Inline(s.len() as u8, b))
+        } else {
+            PathText(TextRepr::Heap(s.into()))
+        }
+    }
+}
+
+impl From<String> for PathText {
+    fn from(s: String) -> Self {
+        if s.len() <= INLINE_TEXT {
+            PathText::from(s.as_str())
+        } else {
+            PathText(TextRepr::Heap(s.into_boxed_str()))
+        }
+    }
+}
+
+impl Default for PathText {
+    fn default() -> Self {
+        PathText::from("")
+    }
+}
+
+impl std::ops::Deref for PathText {
+    type Target = str;
+    fn deref(&self) -> &str {
+        self.as_str()
+    }
+}
+
+impl AsRef<str> for PathText {
+    fn as_ref(&self) -> &str {
+        self.as_str()
+    }
+}
+
+impl std::borrow::Borrow<str> for PathText {
+    fn borrow(&self) -> &str {
+        self.as_str()
+    }
+}
+
+impl std::fmt::Display for PathText {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::fmt::Debug for PathText {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Debug::fmt(self.as_str(), f)
+    }
+}
+
+impl PartialEq for PathText {
+    fn eq(&self, other: &Self) -> bool {
+        self.bytes() == other.bytes()
+    }
+}
+
+impl Eq for PathText {}
+
+impl std::hash::Hash for PathText {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.as_str().hash(state)
+    }
+}
+
+impl PartialEq<str> for PathText {
+    fn eq(&self, other: &str) -> bool {
+        self.bytes() == other.as_bytes()
+    }
+}
+
+impl PartialEq<&str> for PathText {
+    fn eq(&self, other: &&str) -> bool {
+        self.bytes() == other.as_bytes()
+    }
+}
+
+impl PartialEq<String> for PathText {
+    fn eq(&self, other: &String) -> bool {
+        self.bytes() == other.as_bytes()
+    }
+}
+
 /// A dot-separated path like `R1.p` or `hx.node[2].T`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PortPath {
     /// The path as written.
-    pub text: String,
+    pub text: PathText,
     /// Span of the string literal holding it.
     pub span: Span,
     /// Parsed segments (empty if the path was malformed, which is also reported).
@@ -639,6 +763,20 @@ mod tests {
             assert_eq!(Segments::from(want.clone()), want);
         }
         assert_eq!(Indices::default(), Indices::from(Vec::new()));
+        assert_eq!(std::mem::size_of::<PathText>(), 24);
+        for t in [
+            "",
+            "R1.p",
+            "a.b.c.d.e.f.g.h.i.j.k",
+            "a.b.c.d.e.f.g.h.i.j.k.l",
+            "\u{e9}.x",
+        ] {
+            let p = PathText::from(t);
+            assert_eq!((p.as_str(), format!("{p:?}")), (t, format!("{t:?}")));
+            assert_eq!(p, PathText::from(t.to_string()));
+            let owned = t.to_string();
+            assert!(p == t && p == *t && p == owned);
+        }
         assert_eq!(format!("{:?}", Indices::from(vec![2, 3])), "[2, 3]");
     }
 }
