@@ -1370,23 +1370,26 @@ impl<'a> Ctx<'a> {
         // this check quadratic), the vectors keep declaration order for hints. The components'
         // map gives their index: with 2e5 components its probes miss the cache, and the
         // compiler would otherwise probe a map of the same names again for every path.
-        let mut comp_index: FxHashMap<&str, u32> = FxHashMap::default();
+        // By bytes: a path's head is looked up without checking its text as UTF-8 (see
+        // `PortPath::head_bytes`).
+        let mut comp_index: FxHashMap<&[u8], u32> = FxHashMap::default();
         comp_index.reserve(comp_names.len());
         for (i, n) in comp_names.iter().enumerate() {
             // The first of equal names, as a set would keep it (names are unique unless
             // reported as duplicates, which are not converted).
-            comp_index.entry(n).or_insert(i as u32);
+            comp_index.entry(n.as_bytes()).or_insert(i as u32);
         }
-        let port_set: FxHashSet<&str> = port_names.iter().copied().collect();
+        let port_set: FxHashSet<&[u8]> = port_names.iter().map(|p| p.as_bytes()).collect();
         // The component a path names (`None` if unknown, reported here), and whether it is one.
         let unknown_head =
             |ctx: &mut Self, pp: &PortPath, path: &dyn fmt::Display, allow_ports| -> Option<u32> {
-                let head = pp.head()?;
+                let head = pp.head_bytes()?;
                 let comp = comp_index.get(head).copied();
                 let known = comp.is_some() || (allow_ports && port_set.contains(head));
                 if known {
                     return comp;
                 }
+                let head = pp.head()?;
                 let mut cands: Vec<&str> = comp_names.clone();
                 if allow_ports {
                     cands.extend(port_names.iter().copied());

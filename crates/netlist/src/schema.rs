@@ -388,6 +388,13 @@ impl PortPath {
         self.segment_name(0)
     }
 
+    /// [`PortPath::head`] as bytes, read without the check of [`PathText::as_str`].
+    pub(crate) fn head_bytes(&self) -> Option<&[u8]> {
+        let s = self.segments.first()?;
+        let start = s.range.start as usize;
+        self.text.bytes().get(start..start + s.name_len as usize)
+    }
+
     /// The identifier of segment `i`.
     pub fn segment_name(&self, i: usize) -> Option<&str> {
         self.segments.get(i).map(|s| s.name(&self.text))
