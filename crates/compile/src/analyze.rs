@@ -277,23 +277,24 @@ pub fn analyze_with_incidence(
     }
     // Symbols of each equation, computed once: the index-1 incidence below reuses them for
     // every row that index reduction left as written.
-    let mut eq_syms: Vec<SymId> = Vec::new();
-    let mut eq_ptr: Vec<u32> = Vec::with_capacity(equations.len() + 1);
-    eq_ptr.push(0);
+    let mut eq_syms = EqSyms {
+        syms: Vec::new(),
+        ptr: Vec::with_capacity(equations.len() + 1),
+    };
+    eq_syms.ptr.push(0);
     let mut stack = Vec::new();
     for (r, _) in &equations {
-        symbols_into(&m.arena, *r, &mut eq_syms, &mut stack);
-        eq_ptr.push(csr_offset(eq_syms.len())?);
+        symbols_into(&m.arena, *r, &mut eq_syms.syms, &mut stack);
+        eq_syms.ptr.push(csr_offset(eq_syms.syms.len())?);
     }
-    let syms_of = |e: usize| &eq_syms[eq_ptr[e] as usize..eq_ptr[e + 1] as usize];
     // Variable lists per equation, flat (CSR). Offsets are `u32` (as `st::Incidence` stores
     // them): `Incidence::from_csr` rejects more than `st::MAX_IDS` entries, and no offset
     // exceeds the final length, so the casts below never wrap for an accepted incidence.
-    let mut list_vars: Vec<st::VarId> = Vec::with_capacity(eq_syms.len());
+    let mut list_vars: Vec<st::VarId> = Vec::with_capacity(eq_syms.syms.len());
     let mut list_ptr: Vec<u32> = Vec::with_capacity(equations.len() + 1);
     list_ptr.push(0);
     for e in 0..equations.len() {
-        for &s in syms_of(e) {
+        for &s in eq_syms.of(e) {
             if matches!(m.sym(s).role, Role::Parameter { .. }) {
                 continue;
             }
@@ -342,6 +343,38 @@ pub fn analyze_with_incidence(
     }
     let n_merged = n_merged as usize;
     let merged_of = |v: st::VarId| st::VarId(base_index[base_of[v.idx()] as usize]);
+
+    // Most models need no index reduction. Their index-1 system is set up first, as if no
+    // equation were differentiated; a perfect matching of it, read back as unknowns of the
+    // equations as written, proves both that the system is balanced and that Pantelides would
+    // differentiate nothing, so the result is exactly what the general path below computes,
+    // without its two further matchings. Anything else takes the general path from scratch.
+    if n_eq == n_merged {
+        if let Ok(anti_der) = st::derivative_inverse(&der_of) {
+            let is_dummy = vec![false; var_sym.len()];
+            let residuals: Vec<ExprId> = equations.iter().map(|e| e.0).collect();
+            if let Ok(ix) = index1_system(
+                m, &var_sym, &der_of, &anti_der, &is_dummy, &residuals, &equations, &eq_syms,
+                n_entries, &mut stack,
+            ) {
+                if ix.m1.is_perfect()
+                    && certifies_as_written(&inc, &ix, &der_of, n_merged, merged_of)
+                {
+                    let rows = residuals
+                        .iter()
+                        .zip(&equations)
+                        .map(|(&residual, (_, origin))| DaeEquation {
+                            residual,
+                            origin: origin.clone(),
+                            differentiated: 0,
+                        })
+                        .collect();
+                    return finish(m, &var_sym, &is_dummy, rows, Vec::new(), ix);
+                }
+            }
+        }
+    }
+
     let mut merged_vars: Vec<st::VarId> = Vec::with_capacity(n_entries);
     let mut merged_ptr: Vec<u32> = Vec::with_capacity(n_eq + 1);
     merged_ptr.push(0);
@@ -511,33 +544,140 @@ pub fn analyze_with_incidence(
             differentiated: order,
         });
     }
+    let ix = index1_system(
+        m,
+        &var_sym,
+        &pant.der_of,
+        &pant.anti_der,
+        &is_dummy,
+        &residuals[..rows.len()],
+        &equations,
+        &eq_syms,
+        n_entries,
+        &mut stack,
+    )?;
+    finish(m, &var_sym, &is_dummy, rows, differentiated, ix)
+}
 
-    // Columns and access. A symbol whose (non-dummy) derivative occurs is a state; its derivative
-    // is read as y'[state]. A state's derivative that is itself a state gets its own column and a
-    // link row y'[s] = y[der s].
-    let occurs = vec![true; n_vars];
-    let nondummy_der = |v: usize| pant.der_of[v].filter(|d| !is_dummy[d.idx()] && occurs[d.idx()]);
+/// Whether the perfect matching `ix.m1` of the index-1 system set up with no equation
+/// differentiated certifies that system: read back through the columns (an algebraic column is
+/// its variable, a state's `y'` column the state's derivative), it must match every equation of
+/// `inc` to a distinct highest-derivative variable of its row whose merged variable (itself and
+/// its derivatives as one, `merged_of`) is distinct too. Such a matching covers every equation
+/// of the Pantelides problem, so Pantelides differentiates nothing, and with as many merged
+/// variables as equations (`n_merged`) it is a perfect matching of the balance check.
+fn certifies_as_written(
+    inc: &st::Incidence,
+    ix: &Index1,
+    der_of: &[Option<st::VarId>],
+    n_merged: usize,
+    merged_of: impl Fn(st::VarId) -> st::VarId,
+) -> bool {
+    if inc.n_eqs() != n_merged {
+        return false;
+    }
+    let mut seen = vec![false; n_merged];
+    for e in 0..inc.n_eqs() {
+        let eq = st::EqId(e as u32);
+        let Some(c) = ix.m1.var_of(eq) else {
+            return false;
+        };
+        let base = st::VarId(ix.col_var[c.idx()]);
+        let v = if ix.differential[c.idx()] {
+            match der_of[base.idx()] {
+                Some(d) => d,
+                None => return false,
+            }
+        } else {
+            base
+        };
+        if der_of[v.idx()].is_some() || !inc.vars(eq).contains(&v) {
+            return false;
+        }
+        let k = merged_of(v).idx();
+        if seen[k] {
+            return false;
+        }
+        seen[k] = true;
+    }
+    true
+}
+
+/// Per-equation symbol sets (CSR), computed once: the index-1 incidence reuses them for every
+/// row that index reduction left as written.
+struct EqSyms {
+    syms: Vec<SymId>,
+    ptr: Vec<u32>,
+}
+
+impl EqSyms {
+    fn of(&self, e: usize) -> &[SymId] {
+        &self.syms[self.ptr[e] as usize..self.ptr[e + 1] as usize]
+    }
+}
+
+/// The index-1 system as far as it can be set up without adding anything to the model: its
+/// columns, how symbols are read, and its incidence with a maximum matching. Link rows
+/// `y'[u] = y[v]` (a state whose derivative is a state) are only listed; [`finish`] creates
+/// their symbols, so a system that is set up and then discarded leaves the model untouched.
+struct Index1 {
+    columns: Vec<SymId>,
+    /// The variable of each column.
+    col_var: Vec<u32>,
+    differential: Vec<bool>,
+    access: AccessTable,
+    /// Per link row, in row order: (u, v, column of u).
+    links: Vec<(usize, usize, u32)>,
+    inc1: st::Incidence,
+    m1: st::Matching,
+}
+
+/// Columns, access and the matched incidence of the index-1 system whose first rows have the
+/// residuals `residuals` (row `e < equations.len()` that is still `equations[e]` reuses the
+/// symbols in `eq_syms`), after the state selection `is_dummy` over the derivative table
+/// `der_of` / `anti_der`. Unknowns are the algebraic columns and the derivatives of states.
+#[allow(clippy::too_many_arguments)]
+fn index1_system(
+    m: &FlatModel,
+    var_sym: &[SymId],
+    der_of: &[Option<st::VarId>],
+    anti_der: &[Option<st::VarId>],
+    is_dummy: &[bool],
+    residuals: &[ExprId],
+    equations: &[(ExprId, EqOrigin)],
+    eq_syms: &EqSyms,
+    n_entries: usize,
+    stack: &mut Vec<ExprId>,
+) -> Result<Index1, CompileError> {
+    let n_vars = der_of.len();
+    let n_eq = equations.len();
+    // Columns and access. A symbol whose (non-dummy) derivative occurs is a state; its
+    // derivative is read as y'[state]. A state's derivative that is itself a state gets its own
+    // column and a link row y'[s] = y[der s].
+    let nondummy_der = |v: usize| der_of[v].filter(|d| !is_dummy[d.idx()]);
     let is_state: Vec<bool> = (0..n_vars)
         .map(|v| !is_dummy[v] && nondummy_der(v).is_some())
         .collect();
     let mut access = AccessTable::with_symbols(m.syms.len());
     let mut columns = Vec::new();
+    let mut col_var = Vec::new();
     let mut differential = Vec::new();
     let mut col_of_var: Vec<Option<u32>> = vec![None; n_vars];
     for v in 0..n_vars {
-        let is_state_derivative =
-            pant.anti_der[v].is_some_and(|u| is_state[u.idx()]) && !is_dummy[v];
+        let is_state_derivative = anti_der[v].is_some_and(|u| is_state[u.idx()]) && !is_dummy[v];
         if is_state_derivative && !is_state[v] {
             continue; // read as y' of its base
         }
         let c = columns.len() as u32;
         columns.push(var_sym[v]);
+        col_var.push(v as u32);
         differential.push(is_state[v]);
         col_of_var[v] = Some(c);
         access.insert(var_sym[v], Access::Y(c));
     }
+    let mut links = Vec::new();
     for v in 0..n_vars {
-        if let Some(u) = pant.anti_der[v] {
+        if let Some(u) = anti_der[v] {
             let u = u.idx();
             if is_state[u] && !is_dummy[v] {
                 let Some(cu) = col_of_var[u] else {
@@ -547,61 +687,33 @@ pub fn analyze_with_incidence(
                     )));
                 };
                 if is_state[v] {
-                    // link row: y'[u] - y[v] = 0
-                    let dsym = m.arena.sym(var_sym[v]);
-                    let link_d = m.add_sym(
-                        format!("der({})", m.name_of(var_sym[u])),
-                        Role::Variable,
-                        t2t_domain::VarAttrs::new(""),
-                    );
-                    access.insert(link_d, Access::Yp(cu));
-                    let ld = m.arena.sym(link_d);
-                    let r = m.arena.sub(ld, dsym);
-                    rows.push(DaeEquation {
-                        residual: r,
-                        origin: EqOrigin {
-                            component: "".into(),
-                            text: format!(
-                                "der({}) = {}",
-                                m.name_of(var_sym[u]),
-                                m.name_of(var_sym[v])
-                            )
-                            .into(),
-                            tag: None,
-                        },
-                        differentiated: 0,
-                    });
+                    links.push((u, v, cu));
                 } else {
                     access.insert(var_sym[v], Access::Yp(cu));
                 }
             }
         }
     }
-    let dummies: Vec<String> = (0..n_vars)
-        .filter(|&v| is_dummy[v])
-        .map(|v| m.name_of(var_sym[v]))
-        .collect();
 
     // Index-1 check and BLT: unknowns are algebraic columns and derivatives of states.
     let n = columns.len();
-    if rows.len() != n {
+    let n_rows = residuals.len() + links.len();
+    if n_rows != n {
         return Err(CompileError::Internal(format!(
-            "{} equations for {} columns after index reduction",
-            rows.len(),
-            n
+            "{n_rows} equations for {n} columns after index reduction"
         )));
     }
     let mut l1_vars: Vec<st::VarId> = Vec::with_capacity(n_entries);
-    let mut l1_ptr: Vec<u32> = Vec::with_capacity(rows.len() + 1);
+    let mut l1_ptr: Vec<u32> = Vec::with_capacity(n_rows + 1);
     l1_ptr.push(0);
     let mut buf = Vec::new();
-    for (e, row) in rows.iter().enumerate() {
-        // Rows as written keep the symbols found above; only derivatives and link rows are new.
-        let syms: &[SymId] = if e < n_eq && row.residual == equations[e].0 {
-            syms_of(e)
+    for (e, &residual) in residuals.iter().enumerate() {
+        // Rows as written keep the symbols found above; only derivatives are new.
+        let syms: &[SymId] = if e < n_eq && residual == equations[e].0 {
+            eq_syms.of(e)
         } else {
             buf.clear();
-            symbols_into(&m.arena, row.residual, &mut buf, &mut stack);
+            symbols_into(&m.arena, residual, &mut buf, stack);
             &buf
         };
         let start = l1_vars.len();
@@ -615,8 +727,68 @@ pub fn analyze_with_incidence(
         sort_dedup_from(&mut l1_vars, start);
         l1_ptr.push(l1_vars.len() as u32);
     }
+    // A link row `der(u) - v` reads y'[u] and the state v, which is no unknown.
+    for &(_, _, cu) in &links {
+        l1_vars.push(st::VarId(cu));
+        l1_ptr.push(l1_vars.len() as u32);
+    }
     let inc1 = st::Incidence::from_csr(n, l1_ptr, l1_vars).map_err(serr)?;
     let m1 = st::maximum_matching(&inc1, &st::MatchOptions::default()).map_err(serr)?;
+    Ok(Index1 {
+        columns,
+        col_var,
+        differential,
+        access,
+        links,
+        inc1,
+        m1,
+    })
+}
+
+/// Completes the DAE from the index-1 system `ix` and its first rows `rows`: creates the link
+/// rows' symbols, checks that the system is nonsingular, and sorts it into blocks.
+fn finish(
+    m: &mut FlatModel,
+    var_sym: &[SymId],
+    is_dummy: &[bool],
+    mut rows: Vec<DaeEquation>,
+    differentiated: Vec<(String, u32)>,
+    ix: Index1,
+) -> Result<(Dae, st::Incidence), CompileError> {
+    let Index1 {
+        columns,
+        differential,
+        mut access,
+        links,
+        inc1,
+        m1,
+        ..
+    } = ix;
+    for &(u, v, cu) in &links {
+        // link row: y'[u] - y[v] = 0
+        let dsym = m.arena.sym(var_sym[v]);
+        let link_d = m.add_sym(
+            format!("der({})", m.name_of(var_sym[u])),
+            Role::Variable,
+            t2t_domain::VarAttrs::new(""),
+        );
+        access.insert(link_d, Access::Yp(cu));
+        let ld = m.arena.sym(link_d);
+        let r = m.arena.sub(ld, dsym);
+        rows.push(DaeEquation {
+            residual: r,
+            origin: EqOrigin {
+                component: "".into(),
+                text: format!("der({}) = {}", m.name_of(var_sym[u]), m.name_of(var_sym[v])).into(),
+                tag: None,
+            },
+            differentiated: 0,
+        });
+    }
+    let dummies: Vec<String> = (0..is_dummy.len())
+        .filter(|&v| is_dummy[v])
+        .map(|v| m.name_of(var_sym[v]))
+        .collect();
     if !m1.is_perfect() {
         let off = st::smallest_offending_subset(&inc1, &m1, None).map_err(serr)?;
         let (equations, variables) = off.map_or((vec![], vec![]), |o| {

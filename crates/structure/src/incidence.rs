@@ -344,6 +344,12 @@ impl Incidence {
         (0..self.n_eqs() as u32).map(EqId)
     }
 
+    /// The raw CSR arrays (row offsets, entries) for hot loops that index rows directly.
+    #[inline]
+    pub(crate) fn csr(&self) -> (&[u32], &[VarId]) {
+        (&self.offsets, &self.vars)
+    }
+
     /// Grow the column count (new variables have no entries). Crate-internal.
     pub(crate) fn grow_vars(&mut self, n_vars: usize) {
         if n_vars > self.n_vars {

@@ -64,7 +64,7 @@ pub use ids::{EqId, VarId, MAX_IDS};
 pub use incidence::{Incidence, IncidenceBuilder, Transpose};
 pub use matching::{maximum_matching, MatchOptions, Matching};
 pub use pantelides::{
-    pantelides, pantelides_with, pantelides_with_flags, pantelides_with_owned, DiffRequest,
-    PantelidesOptions, PantelidesResult,
+    derivative_inverse, pantelides, pantelides_with, pantelides_with_flags, pantelides_with_owned,
+    DiffRequest, PantelidesOptions, PantelidesResult,
 };
 pub use tearing::{tear, TearingResult};

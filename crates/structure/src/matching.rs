@@ -171,6 +171,229 @@ pub fn maximum_matching(inc: &Incidence, opts: &MatchOptions<'_>) -> Result<Matc
             });
         }
     }
+    // The identity order is not materialized: the loops below map a position to an equation.
+    let order = match opts.eq_order {
+        Some(g) => Some(eq_order(n_eqs, Some(g))?),
+        None => None,
+    };
+
+    let mut m = match opts.seed {
+        Some(s) => {
+            crate::verify::verify_matching(inc, s)?;
+            if let Some(a) = opts.allowed_vars {
+                for (v, e) in s.var_to_eq().iter().enumerate() {
+                    if e.is_some() && !a[v] {
+                        return Err(StructureError::InvalidMatching(format!(
+                            "seed matches disallowed {}",
+                            VarId::from_idx(v)
+                        )));
+                    }
+                }
+            }
+            s.clone()
+        }
+        None => Matching::new(n_eqs, n_vars),
+    };
+    // One instance per variable filter, so the unrestricted case tests nothing per entry.
+    match opts.allowed_vars {
+        None => hopcroft_karp(inc, order.as_deref(), |_| true, &mut m),
+        Some(a) => hopcroft_karp(inc, order.as_deref(), |v| a[v], &mut m),
+    }
+    Ok(m)
+}
+
+/// Greedy start and Hopcroft-Karp phases, extending `m` in place. `order[i]` (the identity
+/// when `None`) is the `i`-th equation to seed and search from; `allowed(v)` filters variables.
+///
+/// The augmentations are exactly those of the textbook formulation with a level graph of
+/// shortest alternating paths: a BFS from the free equations up to the first level `limit`
+/// that reaches a free variable, then depth-first searches in `order` for vertex-disjoint
+/// paths through strictly increasing levels. Equations at level `limit` itself can never lie on
+/// such a path (only a free variable may follow level `limit - 1`), so they are neither queued
+/// nor entered; that changes no augmentation, only the work spent proving dead ends.
+#[inline(always)]
+fn hopcroft_karp(
+    inc: &Incidence,
+    order: Option<&[EqId]>,
+    allowed: impl Fn(usize) -> bool,
+    m: &mut Matching,
+) {
+    let n_eqs = inc.n_eqs();
+    if n_eqs == 0 {
+        return;
+    }
+    let (offsets, entries) = inc.csr();
+    let at = |i: usize| -> usize {
+        match order {
+            Some(o) => o[i].idx(),
+            None => i,
+        }
+    };
+    let Matching {
+        eq_to_var: e2v,
+        var_to_eq: v2e,
+    } = m;
+
+    // Greedy start.
+    let mut free = 0usize;
+    for i in 0..n_eqs {
+        let e = at(i);
+        if e2v[e].is_some() {
+            continue;
+        }
+        let row = &entries[offsets[e] as usize..offsets[e + 1] as usize];
+        match row
+            .iter()
+            .find(|v| allowed(v.idx()) && v2e[v.idx()].is_none())
+        {
+            Some(&v) => {
+                e2v[e] = Some(v);
+                v2e[v.idx()] = Some(EqId::from_idx(e));
+            }
+            None => free += 1,
+        }
+    }
+    if free == 0 {
+        return;
+    }
+
+    // Hopcroft-Karp phases.
+    let mut dist = vec![INF; n_eqs];
+    let mut queue: Vec<u32> = Vec::with_capacity(n_eqs);
+    let mut iter_pos = vec![0u32; n_eqs];
+    let mut stack: Vec<(u32, VarId)> = Vec::new();
+    loop {
+        // BFS from free equations over alternating paths.
+        queue.clear();
+        for i in 0..n_eqs {
+            let e = at(i);
+            if e2v[e].is_none() {
+                dist[e] = 0;
+                queue.push(e as u32);
+            } else {
+                dist[e] = INF;
+            }
+        }
+        if queue.is_empty() {
+            break;
+        }
+        let mut found = false;
+        let mut head = 0;
+        let mut limit = INF;
+        while head < queue.len() {
+            let e = queue[head] as usize;
+            head += 1;
+            let d = dist[e];
+            if d >= limit {
+                continue;
+            }
+            let next = d + 1;
+            for &v in &entries[offsets[e] as usize..offsets[e + 1] as usize] {
+                if !allowed(v.idx()) {
+                    continue;
+                }
+                match v2e[v.idx()] {
+                    None => {
+                        found = true;
+                        limit = next;
+                    }
+                    Some(w) => {
+                        if next < limit && dist[w.idx()] == INF {
+                            dist[w.idx()] = next;
+                            queue.push(w.0);
+                        }
+                    }
+                }
+            }
+        }
+        if !found {
+            break;
+        }
+        // DFS phase: vertex-disjoint shortest augmenting paths.
+        iter_pos.iter_mut().for_each(|p| *p = 0);
+        for i in 0..n_eqs {
+            let root = at(i);
+            if e2v[root].is_some() || dist[root] != 0 {
+                continue;
+            }
+            stack.clear();
+            let mut cur = root;
+            loop {
+                let lo = offsets[cur] as usize;
+                let row = &entries[lo..offsets[cur + 1] as usize];
+                let dc = dist[cur];
+                let mut p = iter_pos[cur] as usize;
+                let mut step = None;
+                while p < row.len() {
+                    let v = row[p];
+                    p += 1;
+                    if !allowed(v.idx()) {
+                        continue;
+                    }
+                    match v2e[v.idx()] {
+                        None => {
+                            if dc + 1 == limit {
+                                step = Some((v, None));
+                                break;
+                            }
+                        }
+                        Some(w) => {
+                            let dw = dist[w.idx()];
+                            if dw < limit && dw == dc + 1 {
+                                step = Some((v, Some(w)));
+                                break;
+                            }
+                        }
+                    }
+                }
+                iter_pos[cur] = p as u32;
+                match step {
+                    Some((v, None)) => {
+                        // Augment along the stack: each equation takes the variable after it.
+                        e2v[cur] = Some(v);
+                        v2e[v.idx()] = Some(EqId::from_idx(cur));
+                        while let Some((e, via)) = stack.pop() {
+                            e2v[e as usize] = Some(via);
+                            v2e[via.idx()] = Some(EqId(e));
+                        }
+                        break;
+                    }
+                    Some((v, Some(w))) => {
+                        stack.push((cur as u32, v));
+                        cur = w.idx();
+                    }
+                    None => {
+                        // Dead end: never revisit.
+                        dist[cur] = INF;
+                        match stack.pop() {
+                            Some((e, _)) => cur = e as usize,
+                            None => break,
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The Hopcroft-Karp implementation the current one replaced, kept as an oracle: the tests
+/// require identical matchings, since the BLT order and Pantelides follow the matched pairs.
+#[cfg(test)]
+pub(crate) fn maximum_matching_reference(
+    inc: &Incidence,
+    opts: &MatchOptions<'_>,
+) -> Result<Matching> {
+    let n_eqs = inc.n_eqs();
+    let n_vars = inc.n_vars();
+    if let Some(a) = opts.allowed_vars {
+        if a.len() != n_vars {
+            return Err(StructureError::LengthMismatch {
+                what: "allowed_vars",
+                expected: n_vars,
+                got: a.len(),
+            });
+        }
+    }
     let allowed = |v: VarId| opts.allowed_vars.is_none_or(|a| a[v.idx()]);
     let order = eq_order(n_eqs, opts.eq_order)?;
 
@@ -483,6 +706,66 @@ pub(crate) mod tests {
             verify_matching(&i, &m).unwrap();
             verify_maximum(&i, &m, None).unwrap();
             assert_eq!(m.size(), brute_force_size(&i));
+        }
+    }
+
+    #[test]
+    fn identical_to_reference_implementation() {
+        let mut s = 11u64;
+        for round in 0..3000 {
+            // Every tenth graph is larger, for longer augmenting paths and more phases.
+            let size = if round % 10 == 0 { 400 } else { 40 };
+            let ne = (lcg(&mut s) % size) as usize;
+            let nv = (lcg(&mut s) % size) as usize + 1;
+            let deg = lcg(&mut s) % 5 + 1;
+            let rows: Vec<Vec<VarId>> = (0..ne)
+                .map(|_| {
+                    let k = lcg(&mut s) % (deg + 1);
+                    (0..k).map(|_| VarId(lcg(&mut s) % nv as u32)).collect()
+                })
+                .collect();
+            let i = Incidence::from_lists(nv, &rows).unwrap();
+            let allowed: Vec<bool> = (0..nv).map(|_| lcg(&mut s) % 4 != 0).collect();
+            let mut order: Vec<EqId> = (0..ne as u32).map(EqId).collect();
+            for k in (1..order.len()).rev() {
+                order.swap(k, lcg(&mut s) as usize % (k + 1));
+            }
+            order.truncate(order.len() / 2 + (round % 3));
+            let plain = MatchOptions::default();
+            let a = MatchOptions {
+                allowed_vars: Some(&allowed),
+                ..Default::default()
+            };
+            let o = MatchOptions {
+                eq_order: Some(&order),
+                ..Default::default()
+            };
+            let ao = MatchOptions {
+                allowed_vars: Some(&allowed),
+                eq_order: Some(&order),
+                ..Default::default()
+            };
+            for opts in [plain, a, o, ao] {
+                let new = maximum_matching(&i, &opts).unwrap();
+                let old = maximum_matching_reference(&i, &opts).unwrap();
+                assert_eq!(new, old, "round {round}");
+                // Seeded with a partial matching: every other pair of the result.
+                let mut seed = Matching::new(ne, nv);
+                for e in (0..ne).step_by(2) {
+                    if let Some(v) = new.var_of(EqId::from_idx(e)) {
+                        seed.set(EqId::from_idx(e), v);
+                    }
+                }
+                let seeded = MatchOptions {
+                    seed: Some(&seed),
+                    ..opts
+                };
+                assert_eq!(
+                    maximum_matching(&i, &seeded).unwrap(),
+                    maximum_matching_reference(&i, &seeded).unwrap(),
+                    "round {round} seeded"
+                );
+            }
         }
     }
 

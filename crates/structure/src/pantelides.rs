@@ -179,6 +179,13 @@ pub(crate) fn check_der_chains(
     Ok(anti)
 }
 
+/// The inverse of a derivative table (`anti[w] = Some(v)` when `der_of[v] = Some(w)`), validated
+/// exactly as the Pantelides functions validate their `der_of` (in range, injective, acyclic),
+/// with the same errors. `O(n)`.
+pub fn derivative_inverse(der_of: &[Option<VarId>]) -> Result<Vec<Option<VarId>>> {
+    check_der_chains(der_of.len(), der_of)
+}
+
 /// Pantelides index reduction with the default structural differentiation rule: the incidence
 /// of `d/dt e` is every variable `v` of `e` plus `der(v)`. See [`pantelides_with`].
 pub fn pantelides(
