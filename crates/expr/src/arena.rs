@@ -378,6 +378,17 @@ impl Interner {
         }
     }
 
+    /// The empty slot for hash `h` in `seg` once the table has room for one more entry: `slot`
+    /// (found by [`Interner::find`]) or, if the table had to grow, the slot in the grown table.
+    #[inline(always)]
+    fn room_at(&mut self, seg: usize, slot: usize, h: u32) -> usize {
+        if self.tables[seg].is_full() {
+            self.grow(seg);
+            return self.empty_slot(seg, h);
+        }
+        slot
+    }
+
     /// Stores `id` with hash `h` in the empty `slot` of `seg` found by [`Interner::find`].
     #[inline]
     fn insert_at(&mut self, seg: usize, slot: usize, h: u32, id: u32) {
@@ -603,17 +614,34 @@ impl Arena {
         debug_assert!(!matches!(node, Node::Call { .. } | Node::Sym(_)));
         let h = short_hash(&node, &[]);
         let seg = segment_of(&node, &[]);
-        self.reserve_intern(seg);
+        self.table_for(seg);
         let nodes = &self.nodes;
         match self.interned.find(seg, h, |id| nodes[id as usize] == node) {
             Ok(id) => ExprId(id),
             Err(slot) => {
                 let id = self.next_id();
+                let slot = self.interned.room_at(seg, slot, h);
                 self.interned.insert_at(seg, slot, h, id);
                 self.push_node(node);
                 ExprId(id)
             }
         }
+    }
+
+    /// Makes sure segment `seg` has a table to probe. Released tables have no segments, so the
+    /// one comparison also catches them; room for an insertion is only made on a miss (see
+    /// [`Interner::room_at`]): most lookups of a rebuild find their node.
+    #[inline(always)]
+    fn table_for(&mut self, seg: usize) {
+        if seg >= self.interned.tables.len() {
+            self.new_tables(seg);
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn new_tables(&mut self, seg: usize) {
+        self.reserve_intern(seg);
     }
 
     /// Appends `node` (its id is [`Arena::next_id`]) and records its kind bits.
@@ -754,7 +782,7 @@ impl Arena {
         };
         let h = short_hash(&probe, args);
         let seg = (args.iter().map(|x| x.0).max().unwrap_or(0) >> SEGMENT_BITS) as usize;
-        self.reserve_intern(seg);
+        self.table_for(seg);
         let nodes = &self.nodes;
         let pool = &self.args;
         let same = |id: u32| match nodes[id as usize] {
@@ -770,6 +798,7 @@ impl Arena {
             Err(slot) => {
                 let id = self.next_id();
                 let start = u32::try_from(self.args.len()).expect("more than 2^32 call arguments");
+                let slot = self.interned.room_at(seg, slot, h);
                 self.interned.insert_at(seg, slot, h, id);
                 self.args.extend_from_slice(args);
                 self.push_node(Node::Call {
@@ -801,6 +830,27 @@ impl Arena {
 
     /// A two-argument operation, folded where possible.
     pub fn binary(&mut self, op: Binary, a: ExprId, b: ExprId) -> ExprId {
+        if self.kind(a) | self.kind(b) == 0 {
+            // Neither operand is a constant nor a node the folds look through (most operations
+            // of a model): of the folds below only those of equal operands can apply.
+            match op {
+                Binary::Sub if a == b => return self.zero(),
+                Binary::Min | Binary::Max if a == b => return a,
+                _ => {}
+            }
+            let (a, b) = if is_commutative(op) && b < a {
+                (b, a)
+            } else {
+                (a, b)
+            };
+            return self.intern(Node::Binary(op, a, b));
+        }
+        self.binary_folding(op, a, b)
+    }
+
+    /// [`Arena::binary`] with a constant or a negation-like operand.
+    #[inline(never)]
+    fn binary_folding(&mut self, op: Binary, a: ExprId, b: ExprId) -> ExprId {
         let ca = self.as_const(a);
         let cb = self.as_const(b);
         if let (Some(x), Some(y)) = (ca, cb) {
@@ -903,26 +953,32 @@ impl Arena {
     }
 
     /// `a + b`
+    #[inline]
     pub fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
         self.binary(Binary::Add, a, b)
     }
     /// `a - b`
+    #[inline]
     pub fn sub(&mut self, a: ExprId, b: ExprId) -> ExprId {
         self.binary(Binary::Sub, a, b)
     }
     /// `a * b`
+    #[inline]
     pub fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
         self.binary(Binary::Mul, a, b)
     }
     /// `a / b`
+    #[inline]
     pub fn div(&mut self, a: ExprId, b: ExprId) -> ExprId {
         self.binary(Binary::Div, a, b)
     }
     /// `a ^ b`
+    #[inline]
     pub fn pow(&mut self, a: ExprId, b: ExprId) -> ExprId {
         self.binary(Binary::Pow, a, b)
     }
     /// `-a`
+    #[inline]
     pub fn neg(&mut self, a: ExprId) -> ExprId {
         self.unary(Unary::Neg, a)
     }
