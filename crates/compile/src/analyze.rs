@@ -183,55 +183,101 @@ fn sort_dedup_from(v: &mut Vec<st::VarId>, start: usize) {
 /// Node visits after which [`symbols_into`] hands an expression to [`Arena::symbols`].
 const WALK_BUDGET: usize = 256;
 
+/// Pending subexpressions and distinct symbols [`symbols_into`] keeps in fixed local
+/// arrays; an expression that needs more goes to [`Arena::symbols`].
+const WALK_SLOTS: usize = 64;
+
 /// Appends the distinct symbols of `e` to `out`, ascending: exactly what [`Arena::symbols`]
 /// appends. The structural passes ask this for every equation, and equations are small trees:
 /// a walk without visit marks (a shared subexpression is walked once per use) costs a fraction
 /// of the arena's marked traversal, which locks its scratch pool and stamps every node. An
-/// expression with enough sharing to exceed [`WALK_BUDGET`] visits goes to the arena instead,
-/// so the cost stays linear in the size of the DAG.
+/// expression with enough sharing to exceed [`WALK_BUDGET`] visits, or more than
+/// [`WALK_SLOTS`] pending operands or distinct symbols, goes to the arena instead, so the cost
+/// stays linear in the size of the DAG. The walk descends into the first operand directly and
+/// keeps the others and the symbols found (sorted, by insertion) in fixed local arrays: no
+/// vector grows per node. `_stack` is not used (kept for the callers' scratch).
 pub(crate) fn symbols_into(
     arena: &Arena,
     e: ExprId,
     out: &mut Vec<SymId>,
-    stack: &mut Vec<ExprId>,
+    _stack: &mut Vec<ExprId>,
 ) {
-    let start = out.len();
-    stack.clear();
-    stack.push(e);
+    let mut pending = [e; WALK_SLOTS];
+    let mut sp = 0usize;
+    let mut syms = [SymId(0); WALK_SLOTS];
+    let mut n = 0usize;
+    let mut cur = e;
     let mut visits = 0usize;
-    while let Some(x) = stack.pop() {
+    'walk: loop {
         visits += 1;
         if visits > WALK_BUDGET {
-            out.truncate(start);
-            arena.symbols(e, out);
-            return;
+            break 'walk;
         }
-        match arena.node(x) {
+        match arena.node(cur) {
             Node::Const(_) | Node::Time => {}
-            Node::Sym(s) => out.push(s),
-            Node::Unary(_, a) => stack.push(a),
+            Node::Sym(s) => {
+                // Insert into the sorted prefix unless present (sets are a handful long).
+                let mut j = n;
+                while j > 0 && syms[j - 1] > s {
+                    j -= 1;
+                }
+                if j == 0 || syms[j - 1] != s {
+                    if n == WALK_SLOTS {
+                        break 'walk;
+                    }
+                    let mut k = n;
+                    while k > j {
+                        syms[k] = syms[k - 1];
+                        k -= 1;
+                    }
+                    syms[j] = s;
+                    n += 1;
+                }
+            }
+            Node::Unary(_, a) => {
+                cur = a;
+                continue 'walk;
+            }
             Node::Binary(_, a, b) | Node::Rel { a, b, .. } => {
-                stack.push(a);
-                stack.push(b);
+                if sp == WALK_SLOTS {
+                    break 'walk;
+                }
+                pending[sp] = b;
+                sp += 1;
+                cur = a;
+                continue 'walk;
             }
             Node::If(c, a, b) => {
-                stack.push(c);
-                stack.push(a);
-                stack.push(b);
+                if sp + 2 > WALK_SLOTS {
+                    break 'walk;
+                }
+                pending[sp] = b;
+                pending[sp + 1] = a;
+                sp += 2;
+                cur = c;
+                continue 'walk;
             }
-            Node::Call { .. } => stack.extend_from_slice(arena.call_args(x)),
+            Node::Call { .. } => {
+                let args = arena.call_args(cur);
+                if let Some((&first, rest)) = args.split_first() {
+                    if sp + rest.len() > WALK_SLOTS {
+                        break 'walk;
+                    }
+                    pending[sp..sp + rest.len()].copy_from_slice(rest);
+                    sp += rest.len();
+                    cur = first;
+                    continue 'walk;
+                }
+            }
         }
-    }
-    let tail = &mut out[start..];
-    tail.sort_unstable();
-    let mut w = 0;
-    for k in 0..tail.len() {
-        if w == 0 || tail[w - 1] != tail[k] {
-            tail[w] = tail[k];
-            w += 1;
+        if sp == 0 {
+            out.extend_from_slice(&syms[..n]);
+            return;
         }
+        sp -= 1;
+        cur = pending[sp];
     }
-    out.truncate(start + w);
+    arena.symbols(e, out);
 }
 
 /// A length as a `u32` CSR offset.
@@ -842,6 +888,53 @@ mod tests {
         assert_eq!(v, ids(&[4]));
         sort_dedup_from(&mut v, 0);
         assert_eq!(v, ids(&[4]));
+    }
+
+    #[test]
+    fn symbols_into_matches_the_arena() {
+        // Random expressions, from tiny to ones that exceed the walk's budget or slots
+        // (long sums, heavy sharing), appended after existing entries.
+        let mut a = Arena::new();
+        let mut state = 5u64;
+        let mut next = |n: u64| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) % n
+        };
+        let mut pool: Vec<ExprId> = (0..8).map(|i| a.sym(SymId(i))).collect();
+        for round in 0..3000 {
+            let nsyms = if round % 7 == 0 { 200 } else { 12 };
+            let x = a.sym(SymId(next(nsyms) as u32));
+            let y = pool[next(pool.len() as u64) as usize];
+            let e = match next(7) {
+                0 => a.add(x, y),
+                1 => a.mul(y, x),
+                2 => a.neg(y),
+                3 => {
+                    let c = a.relation(t2t_expr::RelOp::Gt, x, y, false);
+                    let k = a.constant(next(5) as f64);
+                    a.if_then_else(c, k, y)
+                }
+                4 => {
+                    let t = a.time();
+                    a.sub(t, y)
+                }
+                5 => {
+                    let terms: Vec<ExprId> = (0..next(90))
+                        .map(|i| a.sym(SymId(i as u32 * 37 % 150)))
+                        .collect();
+                    a.sum(terms)
+                }
+                _ => a.pow(y, y),
+            };
+            pool.push(e);
+            let mut want = vec![SymId(99_999)];
+            a.symbols(e, &mut want);
+            let mut got = vec![SymId(99_999)];
+            symbols_into(&a, e, &mut got, &mut Vec::new());
+            assert_eq!(got, want, "round {round}");
+        }
     }
 
     #[test]
