@@ -358,7 +358,6 @@ pub fn analyze_with_incidence(
         })
         .collect();
     let n_entries = list_vars.len();
-    let inc = st::Incidence::from_csr(var_sym.len(), list_ptr, list_vars).map_err(serr)?;
 
     // Balance: equations against unknowns with derivatives identified with their base variable.
     let n_eq = equations.len();
@@ -395,7 +394,11 @@ pub fn analyze_with_incidence(
     // equations as written, proves both that the system is balanced and that Pantelides would
     // differentiate nothing, so the result is exactly what the general path below computes,
     // without its two further matchings. Anything else takes the general path from scratch.
-    if n_eq == n_merged {
+    // The lists have no duplicates (distinct symbols have distinct variables), so they are the
+    // rows `Incidence::from_csr` would keep; it is built only for the general path, and where
+    // it would fail on the sizes that path runs (and fails) as before.
+    let fits = var_sym.len() <= st::MAX_IDS && n_entries <= st::MAX_IDS && n_eq <= st::MAX_IDS;
+    if fits && n_eq == n_merged {
         if let Ok(anti_der) = st::derivative_inverse(&der_of) {
             let is_dummy = vec![false; var_sym.len()];
             let residuals: Vec<ExprId> = equations.iter().map(|e| e.0).collect();
@@ -404,7 +407,13 @@ pub fn analyze_with_incidence(
                 n_entries, &mut stack,
             ) {
                 if ix.m1.is_perfect()
-                    && certifies_as_written(&inc, &ix, &der_of, n_merged, merged_of)
+                    && certifies_as_written(
+                        (&list_ptr, &list_vars),
+                        &ix,
+                        &der_of,
+                        n_merged,
+                        merged_of,
+                    )
                 {
                     let rows = residuals
                         .iter()
@@ -421,6 +430,7 @@ pub fn analyze_with_incidence(
         }
     }
 
+    let inc = st::Incidence::from_csr(var_sym.len(), list_ptr, list_vars).map_err(serr)?;
     let mut merged_vars: Vec<st::VarId> = Vec::with_capacity(n_entries);
     let mut merged_ptr: Vec<u32> = Vec::with_capacity(n_eq + 1);
     merged_ptr.push(0);
@@ -607,24 +617,27 @@ pub fn analyze_with_incidence(
 
 /// Whether the perfect matching `ix.m1` of the index-1 system set up with no equation
 /// differentiated certifies that system: read back through the columns (an algebraic column is
-/// its variable, a state's `y'` column the state's derivative), it must match every equation of
-/// `inc` to a distinct highest-derivative variable of its row whose merged variable (itself and
-/// its derivatives as one, `merged_of`) is distinct too. Such a matching covers every equation
+/// its variable, a state's `y'` column the state's derivative), it must match every equation
+/// (row `e` of the variable lists is `vars[ptr[e]..ptr[e + 1]]`) to a distinct
+/// highest-derivative variable of its row whose merged variable (itself and its derivatives as
+/// one, `merged_of`) is distinct too. Such a matching covers every equation
 /// of the Pantelides problem, so Pantelides differentiates nothing, and with as many merged
 /// variables as equations (`n_merged`) it is a perfect matching of the balance check.
 fn certifies_as_written(
-    inc: &st::Incidence,
+    (ptr, vars): (&[u32], &[st::VarId]),
     ix: &Index1,
     der_of: &[Option<st::VarId>],
     n_merged: usize,
     merged_of: impl Fn(st::VarId) -> st::VarId,
 ) -> bool {
-    if inc.n_eqs() != n_merged {
+    let n_eqs = ptr.len().saturating_sub(1);
+    if n_eqs != n_merged {
         return false;
     }
     let mut seen = vec![false; n_merged];
-    for e in 0..inc.n_eqs() {
+    for e in 0..n_eqs {
         let eq = st::EqId(e as u32);
+        let row = &vars[ptr[e] as usize..ptr[e + 1] as usize];
         let Some(c) = ix.m1.var_of(eq) else {
             return false;
         };
@@ -637,7 +650,7 @@ fn certifies_as_written(
         } else {
             base
         };
-        if der_of[v.idx()].is_some() || !inc.vars(eq).contains(&v) {
+        if der_of[v.idx()].is_some() || !row.contains(&v) {
             return false;
         }
         let k = merged_of(v).idx();
