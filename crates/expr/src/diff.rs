@@ -358,6 +358,70 @@ impl Arena {
         self.derivative(e, der, one)
     }
 
+    /// The first half of [`Arena::time_derivative`] for a caller that makes the symbols'
+    /// derivatives itself between the halves (a component builder asks the compiler, which owns
+    /// the arena): the nodes of `e` in the order the derivative visits them (ascending ids, `e`
+    /// last) into `order`, and the symbols among them, ascending, into `syms` (both cleared
+    /// first). One traversal serves both, where [`Arena::symbols`] and then
+    /// [`Arena::time_derivative`] take two.
+    pub fn time_derivative_order(&self, e: ExprId, order: &mut Vec<ExprId>, syms: &mut Vec<SymId>) {
+        order.clear();
+        syms.clear();
+        let mut sc = self.scratch.take();
+        self.collect(&[e], &mut sc, order);
+        self.scratch.give(sc);
+        for &n in order.iter() {
+            if let Node::Sym(s) = self.node(n) {
+                syms.push(s);
+            }
+        }
+        syms.sort_unstable();
+    }
+
+    /// The second half of [`Arena::time_derivative`]: the time derivative of the last node of
+    /// `order` (as [`Arena::time_derivative_order`] left it, with no node built in between that
+    /// it reaches), where `ders[k]` is the time derivative of `syms[k]` and every other symbol's
+    /// is zero. Builds the same nodes, in the same order, as [`Arena::time_derivative`] of that
+    /// node with the same symbol derivatives.
+    ///
+    /// # Errors
+    /// When an external function on the way lacks a partial (see [`DiffError`]).
+    pub fn time_derivative_along(
+        &mut self,
+        order: &[ExprId],
+        syms: &[SymId],
+        ders: &[ExprId],
+    ) -> Result<ExprId, DiffError> {
+        let one = self.one();
+        let zero = self.zero();
+        let (spare, mut d) = take_buffers();
+        d.reserve(order.len());
+        let mut seed = |s: SymId| match syms.binary_search(&s) {
+            Ok(k) => ders.get(k).copied().unwrap_or(zero),
+            Err(_) => zero,
+        };
+        let mut result = Ok(zero);
+        for &n in order {
+            // `order` is ascending: a child's position is found by bisection, without the
+            // per-node position map of a general traversal.
+            let get = |x: ExprId| order.binary_search(&x).map_or(zero, |k| d[k]);
+            match self.derivative_of_node(n, &get, &mut seed, one, zero) {
+                Ok(dn) => d.push(dn),
+                Err(err) => {
+                    result = Err(err);
+                    break;
+                }
+            }
+        }
+        if result.is_ok() {
+            if let Some(&r) = d.last() {
+                result = Ok(r);
+            }
+        }
+        give_buffers(spare, d);
+        result
+    }
+
     /// Forward-mode symbolic derivative: `seed(s)` is the derivative of symbol `s`, `dtime` that
     /// of time. Both [`Arena::diff`] and [`Arena::time_derivative`] are this with different seeds.
     ///
@@ -722,6 +786,46 @@ mod tests {
     /// (event and live), if, min/max, pow with constant and symbolic exponents, calls (with a zero
     /// partial too), shared subexpressions and a symbol that only reaches the root through
     /// piecewise-constant nodes.
+    /// The split time derivative (order, then the symbols' derivatives made by the caller, then
+    /// the sweep) builds the same nodes in the same order as `time_derivative`.
+    #[test]
+    fn split_time_derivative_builds_what_time_derivative_builds() {
+        let (mut a1, mut a2) = (Arena::new(), Arena::new());
+        let (r1, r2) = (every_kind(&mut a1), every_kind(&mut a2));
+        assert_eq!(r1, r2);
+        // Symbol derivatives as a sink makes them: new symbol nodes, parameters (9) zero.
+        let der_of = |ar: &mut Arena, s: SymId| {
+            if s == SymId(9) {
+                ar.zero()
+            } else {
+                ar.sym(SymId(100 + s.0))
+            }
+        };
+        for &e in &r1 {
+            let mut syms = Vec::new();
+            a1.symbols(e, &mut syms);
+            let ders: Vec<ExprId> = syms.iter().map(|&s| der_of(&mut a1, s)).collect();
+            let zero = a1.zero();
+            let want = a1.time_derivative(e, &mut |s| match syms.binary_search(&s) {
+                Ok(k) => ders[k],
+                Err(_) => zero,
+            });
+            let (mut order, mut syms2) = (Vec::new(), Vec::new());
+            a2.time_derivative_order(e, &mut order, &mut syms2);
+            assert_eq!(order, a2.reachable(&[e]));
+            assert_eq!(syms, syms2);
+            let ders2: Vec<ExprId> = syms2.iter().map(|&s| der_of(&mut a2, s)).collect();
+            a2.zero();
+            let got = a2.time_derivative_along(&order, &syms2, &ders2);
+            assert_eq!(want, got);
+            assert_eq!(a1.len(), a2.len());
+        }
+        for k in 0..a1.len() {
+            let e = ExprId(k as u32);
+            assert_eq!(a1.node(e), a2.node(e));
+        }
+    }
+
     fn every_kind(ar: &mut Arena) -> Vec<ExprId> {
         use std::sync::Arc;
         let x: Vec<ExprId> = (0..4).map(|k| ar.sym(SymId(k))).collect();

@@ -134,6 +134,7 @@ thread_local! {
 #[derive(Debug, Default)]
 pub(super) struct Scratch {
     stack: Vec<ExprId>,
+    order: Vec<ExprId>,
     syms: Vec<SymId>,
     ders: Vec<ExprId>,
 }
@@ -406,7 +407,7 @@ impl Builder<'_> {
                 }
                 Op::Der => {
                     let a = stack.pop()?;
-                    self.replay_der(a, &mut sc.syms, &mut sc.ders)?
+                    self.replay_der(a, &mut sc.order, &mut sc.syms, &mut sc.ders)?
                 }
                 Op::Binary(_)
                 | Op::Rel(_)
@@ -463,6 +464,7 @@ impl Builder<'_> {
     fn replay_der(
         &mut self,
         x: ExprId,
+        order: &mut Vec<ExprId>,
         syms: &mut Vec<SymId>,
         ders: &mut Vec<ExprId>,
     ) -> Option<ExprId> {
@@ -476,20 +478,16 @@ impl Builder<'_> {
             arena.one();
             return Some(d);
         }
-        syms.clear();
+        // As `lower`: the symbols' derivatives from the sink, in symbol order, then the
+        // constants and the forward sweep of `time_derivative`, over the one traversal.
+        self.sink.arena().time_derivative_order(x, order, syms);
         ders.clear();
-        self.sink.arena().symbols(x, syms);
         for &s in syms.iter() {
             ders.push(self.sink.derivative(s).ok()?);
         }
         let arena = self.sink.arena();
-        let zero = arena.zero();
-        arena
-            .time_derivative(x, &mut |s| match syms.binary_search(&s) {
-                Ok(k) => ders[k],
-                Err(_) => zero,
-            })
-            .ok()
+        arena.zero();
+        arena.time_derivative_along(order, syms, ders).ok()
     }
 }
 
