@@ -51,6 +51,8 @@ pub struct SymNames {
     /// One past the last byte of each name in `text`; 32 bits (a model with millions of symbols
     /// has far less than 4 GiB of names), half the size of `usize` offsets.
     ends: Vec<u32>,
+    /// A copy of one name (see [`SymNames::push_around`]).
+    buf: String,
 }
 
 impl SymNames {
@@ -83,11 +85,16 @@ impl SymNames {
     fn push_around(&mut self, prefix: &str, i: usize, suffix: &str) {
         let end = self.ends.get(i).map_or(0, |&e| e as usize);
         let start = if i == 0 { 0 } else { self.ends[i - 1] as usize };
-        // A copy of the base name (String::extend_from_within needs a newer Rust than ours).
-        let base = self.text[start..end].to_owned();
+        // The base name goes through a reused buffer: `text` cannot be read while it grows
+        // (String::extend_from_within needs a newer Rust than ours), and a copy per name was
+        // an allocation per derivative symbol.
+        let mut base = std::mem::take(&mut self.buf);
+        base.clear();
+        base.push_str(&self.text[start..end]);
         self.text.push_str(prefix);
         self.text.push_str(&base);
         self.text.push_str(suffix);
+        self.buf = base;
         self.push_end();
     }
 
@@ -232,7 +239,15 @@ pub struct FlatModel {
     pub connection_aliases: Vec<ConnectionAlias>,
     /// The attributes of derivative symbols by the unit and nominal value of the differentiated
     /// symbol: shared like other attributes (one per state would be about 120 bytes each).
-    der_attrs: FxHashMap<(Arc<str>, Option<u64>), Arc<VarAttrs>>,
+    /// Keyed by the address of the unit's text (units are interned, so this is nearly always
+    /// one entry per unit and nominal) with the unit kept alive next to the attributes, so that
+    /// its address cannot be reused: no string hashed or compared, no reference count touched
+    /// on a hit.
+    der_attrs: FxHashMap<(usize, Option<u64>), DerAttrs>,
+    /// The unit of a derivative (`unit/s`, interned) by the address of the unit's text, kept
+    /// alive like the keys of `der_attrs`: a state whose nominal value is its own (a pressure
+    /// starting at its instance's start value) makes new attributes without formatting a unit.
+    der_units: FxHashMap<usize, (Arc<str>, Arc<str>)>,
 }
 
 /// A connection equation that is an alias, `a = b` or `a = -b`, or a zero, `a = 0`, kept as data
@@ -465,14 +480,26 @@ impl FlatModel {
             return d;
         }
         let base = &self.syms[s.0 as usize].attrs;
-        let key = (base.unit.clone(), base.nominal.map(f64::to_bits));
+        let unit_at = base.unit.as_ptr() as usize;
+        let key = (unit_at, base.nominal.map(f64::to_bits));
         let attrs = match self.der_attrs.get(&key) {
-            Some(a) => a.clone(),
+            Some((_, a)) => a.clone(),
             None => {
-                let mut attrs = VarAttrs::new(&format!("{}/s", base.unit));
-                attrs.nominal = base.nominal;
+                let unit = base.unit.clone();
+                let nominal = base.nominal;
+                let der_unit = match self.der_units.get(&unit_at) {
+                    Some((_, u)) => u.clone(),
+                    None => {
+                        let u = t2t_domain::intern(&format!("{unit}/s"));
+                        self.der_units.insert(unit_at, (unit.clone(), u.clone()));
+                        u
+                    }
+                };
+                let mut attrs = VarAttrs::new("");
+                attrs.unit = der_unit;
+                attrs.nominal = nominal;
                 let a = Arc::new(attrs);
-                self.der_attrs.insert(key, a.clone());
+                self.der_attrs.insert(key, (unit, a.clone()));
                 a
             }
         };
@@ -559,6 +586,10 @@ impl FlatModel {
         self.arena.display_limited(e, &|s| self.name_of(s), 300)
     }
 }
+
+/// The attributes of derivative symbols for one unit and nominal value, with the unit they were
+/// made for (see `FlatModel::der_attrs`).
+type DerAttrs = (Arc<str>, Arc<VarAttrs>);
 
 /// Builds a [`FlatModel`] from instances and connections.
 #[derive(Debug, Default)]

@@ -310,6 +310,10 @@ struct Ctx<'a> {
     conn_spans: Vec<Span>,
     /// Reused for the full path of each component parameter.
     param_path: String,
+    /// Reused for the variable overrides of each component.
+    overrides: VarOverrides,
+    /// Reused for the parameter values of each component.
+    values: Vec<ParamValue>,
 }
 
 /// Instantiates a loaded netlist with the component types of `reg` and parameter overrides
@@ -347,6 +351,8 @@ pub fn instantiate_with(
         initial: Vec::new(),
         conn_spans: Vec::new(),
         param_path: String::new(),
+        overrides: VarOverrides::default(),
+        values: Vec::new(),
     };
     let root = net.root_file();
     ctx.index.root = Some(root.span);
@@ -978,7 +984,8 @@ impl Ctx<'_> {
                 ok = false;
             }
         }
-        let mut values = Vec::with_capacity(decl.params.len());
+        let mut values = std::mem::take(&mut self.values);
+        values.clear();
         // One buffer for every parameter's full path: the flattener copies the name into its
         // table, so a string per parameter (millions in a large model) would only be freed.
         let mut full = std::mem::take(&mut self.param_path);
@@ -994,12 +1001,13 @@ impl Ctx<'_> {
             }
         }
         self.param_path = full;
-        // Variable overrides.
-        let mut ov = VarOverrides::default();
+        // Variable overrides (into the buffers of the previous instance's).
+        let mut ov = std::mem::take(&mut self.overrides);
+        ov.clear();
         for b in &c.start {
             match self.eval_value(&b.value, env) {
                 Ok(v) => {
-                    ov.start.insert(b.name.value.clone(), v);
+                    ov.set_start(&b.name.value, v);
                 }
                 Err((span, m)) => {
                     self.diags.push(Diagnostic::error(
@@ -1011,15 +1019,21 @@ impl Ctx<'_> {
                 }
             }
         }
-        ov.fixed = c.fixed.iter().map(|f| f.value.clone()).collect();
+        for f in &c.fixed {
+            ov.add_fixed(&f.value);
+        }
         for (n, s) in &c.state_select {
-            ov.state_select
-                .insert(n.value.clone(), state_select(s.value));
+            ov.set_state_select(&n.value, state_select(s.value));
         }
         if !ok {
+            self.overrides = ov;
+            self.values = values;
             return false;
         }
-        if let Err(e) = self.flat.add_instance(path, comp, &values, &ov) {
+        let built = self.flat.add_instance(path, comp, &values, &ov);
+        self.overrides = ov;
+        self.values = values;
+        if let Err(e) = built {
             let span = match &e {
                 t2t_domain::BuildError::Equation {
                     tag: Some(t),

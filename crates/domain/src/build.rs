@@ -9,7 +9,6 @@
 //! [`Builder::function`] (media properties, tables) may be called by name.
 
 use std::cell::RefCell;
-use std::collections::HashMap;
 use std::rc::Rc;
 use std::sync::Arc;
 
@@ -117,15 +116,87 @@ impl VarAttrs {
 }
 
 /// Overrides of variable attributes given by the netlist for one instance (`start:`, `fixed:`,
-/// `state_select:`).
+/// `state_select:`), by local variable name; a later setting of a name replaces an earlier one.
+///
+/// An instance has a few at most, so they are kept as lists over one buffer of names, scanned
+/// on lookup, and the compiler reuses one value from instance to instance ([`Self::clear`]):
+/// no string or hash map per instance.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct VarOverrides {
-    /// Start values by local variable name.
-    pub start: HashMap<String, f64>,
+    /// All names, back to back.
+    names: String,
+    /// Start values: (start, end) of the name in `names`, and the value.
+    start: Vec<(u32, u32, f64)>,
     /// Variables whose start value is fixed.
-    pub fixed: Vec<String>,
-    /// State priorities by local variable name.
-    pub state_select: HashMap<String, StateSelect>,
+    fixed: Vec<(u32, u32)>,
+    /// State priorities.
+    state_select: Vec<(u32, u32, StateSelect)>,
+}
+
+impl VarOverrides {
+    /// Removes every override (keeping the buffers).
+    pub fn clear(&mut self) {
+        self.names.clear();
+        self.start.clear();
+        self.fixed.clear();
+        self.state_select.clear();
+    }
+
+    /// Whether there are no overrides.
+    pub fn is_empty(&self) -> bool {
+        self.start.is_empty() && self.fixed.is_empty() && self.state_select.is_empty()
+    }
+
+    fn push_name(&mut self, name: &str) -> (u32, u32) {
+        let start = self.names.len() as u32;
+        self.names.push_str(name);
+        (start, self.names.len() as u32)
+    }
+
+    fn name(&self, (start, end): (u32, u32)) -> &str {
+        &self.names[start as usize..end as usize]
+    }
+
+    /// Sets the start value of `name`.
+    pub fn set_start(&mut self, name: &str, value: f64) {
+        let (a, b) = self.push_name(name);
+        self.start.push((a, b, value));
+    }
+
+    /// Marks the start value of `name` fixed.
+    pub fn add_fixed(&mut self, name: &str) {
+        let r = self.push_name(name);
+        self.fixed.push(r);
+    }
+
+    /// Sets the state priority of `name`.
+    pub fn set_state_select(&mut self, name: &str, s: StateSelect) {
+        let (a, b) = self.push_name(name);
+        self.state_select.push((a, b, s));
+    }
+
+    /// The start value set for `name` (the last one).
+    pub fn start(&self, name: &str) -> Option<f64> {
+        self.start
+            .iter()
+            .rev()
+            .find(|e| self.name((e.0, e.1)) == name)
+            .map(|e| e.2)
+    }
+
+    /// Whether the start value of `name` is fixed.
+    pub fn is_fixed(&self, name: &str) -> bool {
+        self.fixed.iter().any(|&r| self.name(r) == name)
+    }
+
+    /// The state priority set for `name` (the last one).
+    pub fn state_select(&self, name: &str) -> Option<StateSelect> {
+        self.state_select
+            .iter()
+            .rev()
+            .find(|e| self.name((e.0, e.1)) == name)
+            .map(|e| e.2)
+    }
 }
 
 /// The value of one parameter of an instance, resolved by the compiler.
@@ -561,14 +632,16 @@ impl<'a> Builder<'a> {
     /// Creates a local variable `name` (full path `<instance>.<name>`), applying the netlist's
     /// overrides of start, fixed and state priority.
     pub fn var(&mut self, name: &str, mut attrs: VarAttrs) -> ExprId {
-        if let Some(&v) = self.overrides.start.get(name) {
-            attrs.start = Some(v);
-        }
-        if self.overrides.fixed.iter().any(|f| f == name) {
-            attrs.fixed = true;
-        }
-        if let Some(&s) = self.overrides.state_select.get(name) {
-            attrs.state_select = s;
+        if !self.overrides.is_empty() {
+            if let Some(v) = self.overrides.start(name) {
+                attrs.start = Some(v);
+            }
+            if self.overrides.is_fixed(name) {
+                attrs.fixed = true;
+            }
+            if let Some(s) = self.overrides.state_select(name) {
+                attrs.state_select = s;
+            }
         }
         let s = self.sink.new_variable_at(self.path, name, attrs);
         let e = self.sym_expr_here(s);
@@ -911,6 +984,27 @@ mod tests {
         l.clear();
         assert_eq!(l.get("T"), None);
         assert_eq!(l.names().count(), 0);
+    }
+
+    #[test]
+    fn overrides_take_the_last_setting_of_a_name() {
+        let mut ov = VarOverrides::default();
+        assert!(ov.is_empty());
+        ov.set_start("T", 1.0);
+        ov.set_start("T_a", 2.0);
+        ov.set_start("T", 3.0);
+        ov.add_fixed("p");
+        ov.set_state_select("T", StateSelect::Prefer);
+        ov.set_state_select("T", StateSelect::Never);
+        assert_eq!(ov.start("T"), Some(3.0));
+        assert_eq!(ov.start("T_a"), Some(2.0));
+        assert_eq!(ov.start("T_"), None);
+        assert!(ov.is_fixed("p") && !ov.is_fixed("T"));
+        assert_eq!(ov.state_select("T"), Some(StateSelect::Never));
+        assert_eq!(ov.state_select("p"), None);
+        ov.clear();
+        assert!(ov.is_empty());
+        assert_eq!(ov.start("T"), None);
     }
 
     #[test]
