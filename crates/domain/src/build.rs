@@ -336,6 +336,10 @@ pub struct Builder<'a> {
     /// Set when the sink cannot serve a template (no instance-indexed ports): every equation of
     /// the instance then takes the slow path directly.
     templates_off: bool,
+    /// The names signature (local and function names) of the instance in its declaration's
+    /// templates, as (generation of the templates, index), found once per set of names: cleared
+    /// when a name is added (see [`template`]).
+    signature: Option<(u32, u32)>,
 }
 
 /// The local names of one instance (variables and `let_expr` names) with their expressions, in
@@ -367,14 +371,19 @@ impl Locals {
         self.position(name).map(|i| self.entries[i].2)
     }
 
-    /// Sets `name` to `e`, replacing an earlier binding of the same name.
-    fn insert(&mut self, name: &str, e: ExprId) {
+    /// Sets `name` to `e`, replacing an earlier binding of the same name; true if the name is
+    /// new.
+    fn insert(&mut self, name: &str, e: ExprId) -> bool {
         match self.position(name) {
-            Some(i) => self.entries[i].2 = e,
+            Some(i) => {
+                self.entries[i].2 = e;
+                false
+            }
             None => {
                 let start = self.names.len() as u32;
                 self.names.push_str(name);
                 self.entries.push((start, self.names.len() as u32, e));
+                true
             }
         }
     }
@@ -453,6 +462,7 @@ impl<'a> Builder<'a> {
             path_arc: Arc::from(path),
             templates: None,
             templates_off: false,
+            signature: None,
         }
     }
 
@@ -645,13 +655,15 @@ impl<'a> Builder<'a> {
         }
         let s = self.sink.new_variable_at(self.path, name, attrs);
         let e = self.sym_expr_here(s);
-        self.locals.insert(name, e);
+        self.let_expr(name, e);
         e
     }
 
     /// Names an expression so that equation text can refer to it (no variable is created).
     pub fn let_expr(&mut self, name: &str, e: ExprId) {
-        self.locals.insert(name, e);
+        if self.locals.insert(name, e) {
+            self.signature = None;
+        }
     }
 
     /// The expression of a local name made with [`Builder::var`] or [`Builder::let_expr`].
@@ -663,7 +675,10 @@ impl<'a> Builder<'a> {
     pub fn function(&mut self, name: &str, f: Arc<dyn ExternalFunction>) {
         match self.functions.iter_mut().find(|(n, _)| n == name) {
             Some(slot) => slot.1 = f,
-            None => self.functions.push((name.to_string(), f)),
+            None => {
+                self.functions.push((name.to_string(), f));
+                self.signature = None;
+            }
         }
     }
 

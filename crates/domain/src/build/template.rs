@@ -80,16 +80,29 @@ pub(super) struct DeclTemplates {
     ports: Vec<(String, Domain)>,
     /// By (address, length) of the text and whether it is an equation (vs. an expression).
     map: FxHashMap<(usize, usize, bool), Vec<Variant>>,
+    /// The sets of names templates were made under, by index (see [`Signature`]).
+    signatures: Vec<Signature>,
+    /// Incremented when `signatures` and `map` are cleared, so that a builder's cached index
+    /// into `signatures` from before is not taken for one of the new entries.
+    generation: u32,
+}
+
+/// The names an instance's equations resolve against besides the declaration's: its local
+/// names when a template was made (see [`super::Locals`]) and its functions. An instance finds
+/// its signature once per set of names, so a template lookup compares one index instead of
+/// every name.
+struct Signature {
+    local_names: Box<str>,
+    local_ends: Box<[u32]>,
+    functions: Box<[Box<str>]>,
 }
 
 /// A template for one text under one set of local names and functions.
 struct Variant {
     /// The text (shared, as [`intern`] returns it): a text at a reused address may differ.
     text: Arc<str>,
-    /// The instance's local names when the template was made (see [`super::Locals`]).
-    local_names: Box<str>,
-    local_ends: Box<[u32]>,
-    functions: Box<[Box<str>]>,
+    /// Index of the names' [`Signature`].
+    signature: u32,
     /// `None`: the slow path handles this text (it reports an error, or does something the
     /// template cannot represent).
     ops: Option<Rc<[Op]>>,
@@ -105,7 +118,16 @@ impl DeclTemplates {
                 .map(|p| (p.name.clone(), p.domain))
                 .collect(),
             map: FxHashMap::default(),
+            signatures: Vec::new(),
+            generation: 0,
         }
+    }
+
+    /// Forgets every template and signature.
+    fn clear(&mut self) {
+        self.map.clear();
+        self.signatures.clear();
+        self.generation = self.generation.wrapping_add(1);
     }
 
     fn matches(&self, decl: &ComponentDecl) -> bool {
@@ -177,18 +199,11 @@ impl Builder<'_> {
         }
         let dt = self.decl_templates();
         let mut dt = dt.borrow_mut();
+        let signature = self.signature_in(&mut dt);
         let key = (text.as_ptr() as usize, text.len(), equation);
         let variants = dt.map.entry(key).or_default();
         for v in variants.iter() {
-            if *v.text == *text
-                && self.locals.same_names(&v.local_names, &v.local_ends)
-                && self.functions.len() == v.functions.len()
-                && self
-                    .functions
-                    .iter()
-                    .zip(v.functions.iter())
-                    .all(|(f, n)| *f.0 == **n)
-            {
+            if v.signature == signature && *v.text == *text {
                 return Some((v.ops.clone()?, v.text.clone()));
             }
         }
@@ -216,22 +231,59 @@ impl Builder<'_> {
             (ops, intern(text))
         };
         let ops: Option<Rc<[Op]>> = ops.map(Rc::from);
-        let (local_names, local_ends) = self.locals.signature();
         variants.push(Variant {
             text: shared.clone(),
-            local_names,
-            local_ends,
-            functions: self
-                .functions
-                .iter()
-                .map(|f| Box::from(f.0.as_str()))
-                .collect(),
+            signature,
             ops: ops.clone(),
         });
         if dt.map.len() > 100_000 {
-            dt.map.clear();
+            dt.clear();
+            self.signature = None;
         }
         Some((ops?, shared))
+    }
+
+    /// The index of this instance's names in `dt.signatures`, added if new; cached in the
+    /// builder until a name is added.
+    fn signature_in(&mut self, dt: &mut DeclTemplates) -> u32 {
+        if let Some((generation, i)) = self.signature {
+            if generation == dt.generation {
+                return i;
+            }
+        }
+        let found = dt.signatures.iter().position(|sig| {
+            self.locals.same_names(&sig.local_names, &sig.local_ends)
+                && self.functions.len() == sig.functions.len()
+                && self
+                    .functions
+                    .iter()
+                    .zip(sig.functions.iter())
+                    .all(|(f, n)| *f.0 == **n)
+        });
+        let i = match found {
+            Some(i) => i,
+            None => {
+                // Ever new names (an instance binding names that depend on its parameters)
+                // would grow the list without end: start over.
+                if dt.signatures.len() >= 64 {
+                    dt.clear();
+                }
+                let (local_names, local_ends) = self.locals.signature();
+                dt.signatures.push(Signature {
+                    local_names,
+                    local_ends,
+                    functions: self
+                        .functions
+                        .iter()
+                        .map(|f| Box::from(f.0.as_str()))
+                        .collect(),
+                });
+                dt.signatures.len() - 1
+            }
+        };
+        let i = i as u32;
+        self.signature = Some((dt.generation, i));
+        i
     }
 
     /// Appends the ops of `ast`, or `None` if a template cannot represent it (the slow path then
