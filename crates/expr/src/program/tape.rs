@@ -151,34 +151,18 @@ impl Emitter {
             if new_of[i] == 0 {
                 continue;
             }
-            let r = |v: u32| new_of[v as usize];
-            let ins = match op {
-                Op::Const | Op::Load(_) | Op::Time => Instr::new(op, a, b),
-                Op::Unary(_) => Instr::new(op, r(a), 0),
-                Op::Binary(_) => Instr::new(op, r(a), r(b)),
-                Op::Rel(_) => {
-                    self.extra[xk] = extra;
-                    xk += 1;
-                    Instr::new(op, r(a), r(b))
-                }
-                Op::Select => {
-                    self.extra[xk] = r(extra);
-                    xk += 1;
-                    Instr::new(op, r(a), r(b))
-                }
-                Op::Call => {
-                    let start = call_args.len() as u32;
-                    call_args.extend(
-                        self.call_args[a as usize..(a + b) as usize]
-                            .iter()
-                            .map(|&v| r(v)),
-                    );
-                    max_args = max_args.max(b as usize);
-                    self.extra[xk] = extra;
-                    xk += 1;
-                    Instr::new(op, start, b)
-                }
-            };
+            let ins = renumbered(
+                Instr { op, a, b },
+                extra,
+                |v: u32| new_of[v as usize],
+                Compacted {
+                    extra: &mut self.extra,
+                    xk: &mut xk,
+                    old_args: &self.call_args,
+                    call_args: &mut call_args,
+                    max_args: &mut max_args,
+                },
+            );
             new_of[i] = k as u32;
             self.instrs[k] = ins;
             k += 1;
@@ -265,6 +249,53 @@ impl Bits {
 const LIVE: u32 = 1;
 /// A mark of [`Program::row_marks`]: an output reads the instruction's gradient.
 const GRAD: u32 = 2;
+
+/// Where [`renumbered`] writes what an instruction carries besides itself.
+struct Compacted<'a> {
+    /// Extra words, compacted in place: the next kept one goes to `extra[*xk]`.
+    extra: &'a mut [u32],
+    xk: &'a mut usize,
+    /// The argument lists being read, and the new ones.
+    old_args: &'a [u32],
+    call_args: &'a mut Vec<u32>,
+    max_args: &'a mut usize,
+}
+
+/// Instruction `ins` (its extra word `extra`, if it has one) with its registers renamed by `r`,
+/// for a program compacted in place. Calls may share argument lists (the partials of a call
+/// read its arguments), so a call's list is copied to the new lists, not compacted in place.
+#[inline(always)]
+fn renumbered(ins: Instr, extra: u32, r: impl Fn(u32) -> u32, out: Compacted<'_>) -> Instr {
+    let Instr { op, a, b } = ins;
+    let mut keep_extra = |v: u32| {
+        out.extra[*out.xk] = v;
+        *out.xk += 1;
+    };
+    match op {
+        Op::Const | Op::Load(_) | Op::Time => Instr::new(op, a, b),
+        Op::Unary(_) => Instr::new(op, r(a), 0),
+        Op::Binary(_) => Instr::new(op, r(a), r(b)),
+        Op::Rel(_) => {
+            keep_extra(extra);
+            Instr::new(op, r(a), r(b))
+        }
+        Op::Select => {
+            keep_extra(r(extra));
+            Instr::new(op, r(a), r(b))
+        }
+        Op::Call => {
+            let start = out.call_args.len() as u32;
+            out.call_args.extend(
+                out.old_args[a as usize..(a + b) as usize]
+                    .iter()
+                    .map(|&v| r(v)),
+            );
+            *out.max_args = (*out.max_args).max(b as usize);
+            keep_extra(extra);
+            Instr::new(op, start, b)
+        }
+    }
+}
 
 /// Whether an instruction kind has a word in [`Program::extra`].
 #[inline]
@@ -1080,36 +1111,18 @@ impl Program {
             if new_of[i] == u32::MAX {
                 continue;
             }
-            let r = |v: u32| new_of[v as usize];
-            let ins = match op {
-                Op::Const | Op::Load(_) | Op::Time => Instr::new(op, a, b),
-                Op::Unary(_) => Instr::new(op, r(a), 0),
-                Op::Binary(_) => Instr::new(op, r(a), r(b)),
-                Op::Rel(_) => {
-                    self.extra[xk] = extra;
-                    xk += 1;
-                    Instr::new(op, r(a), r(b))
-                }
-                Op::Select => {
-                    self.extra[xk] = r(extra);
-                    xk += 1;
-                    Instr::new(op, r(a), r(b))
-                }
-                Op::Call => {
-                    // Calls may share argument lists (the partials of a call read its
-                    // arguments), so the lists are copied, not compacted in place.
-                    let start = call_args.len() as u32;
-                    call_args.extend(
-                        self.call_args[a as usize..(a + b) as usize]
-                            .iter()
-                            .map(|&v| r(v)),
-                    );
-                    max_args = max_args.max(b as usize);
-                    self.extra[xk] = extra;
-                    xk += 1;
-                    Instr::new(op, start, b)
-                }
-            };
+            let ins = renumbered(
+                Instr { op, a, b },
+                extra,
+                |v: u32| new_of[v as usize],
+                Compacted {
+                    extra: &mut self.extra,
+                    xk: &mut xk,
+                    old_args: &self.call_args,
+                    call_args: &mut call_args,
+                    max_args: &mut max_args,
+                },
+            );
             new_of[i] = k as u32;
             self.instrs[k] = ins;
             k += 1;
