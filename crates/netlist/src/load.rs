@@ -654,6 +654,7 @@ fn _assert_send() {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::syntax::tests::{mutate_with, Rng};
 
     /// The model and diagnostics of `text`, converted from the full tree or streamed.
     fn convert_model(text: &str, stream: bool) -> (ModelFile, Vec<Diagnostic>) {
@@ -749,23 +750,6 @@ mod tests {
             }
         };
         (out, hits)
-    }
-
-    /// xorshift64*: a deterministic generator for the randomized tests.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-        }
-        fn below(&mut self, n: usize) -> usize {
-            (self.next() % n as u64) as usize
-        }
-        fn pick<'s>(&mut self, xs: &[&'s str]) -> &'s str {
-            xs[self.below(xs.len())]
-        }
     }
 
     /// A random model in the style of the generated ones, with the odd unusual or wrong entry.
@@ -972,25 +956,7 @@ mod tests {
             "(", ")", "[", "]", "{", "}", ":", ",", "\"", "\\", "-", ".", "e", "_", "1", "a", " ",
             "\n", "type", "params", "\u{e9}", "/*", "#",
         ];
-        let mut c: Vec<char> = s.chars().collect();
-        for _ in 0..1 + r.below(3) {
-            let at = r.below(c.len() + 1);
-            match r.below(3) {
-                0 if at < c.len() => {
-                    c.remove(at);
-                }
-                1 if at < c.len() => {
-                    let ch = c[at];
-                    c.insert(at, ch);
-                }
-                _ => {
-                    for (k, ch) in r.pick(PIECES).chars().enumerate() {
-                        c.insert(at + k, ch);
-                    }
-                }
-            }
-        }
-        c.into_iter().collect()
+        mutate_with(r, s, PIECES)
     }
 
     /// Converting the common entries straight from the text changes nothing: not the syntax

@@ -1191,7 +1191,7 @@ fn parse_boxed<'a>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn plain(src: &str) -> bool {
@@ -1405,8 +1405,8 @@ mod tests {
         assert!(matches!(&items[1].kind, SKind::Str(Cow::Owned(s)) if s == "a\nb"));
     }
 
-    /// xorshift64*: a deterministic generator for the randomized tests.
-    struct Rng(u64);
+    /// xorshift64*: a deterministic generator for the randomized tests (the loader's too).
+    pub(crate) struct Rng(pub(crate) u64);
     impl Rng {
         fn next(&mut self) -> u64 {
             self.0 ^= self.0 >> 12;
@@ -1414,10 +1414,10 @@ mod tests {
             self.0 ^= self.0 >> 27;
             self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
         }
-        fn below(&mut self, n: usize) -> usize {
+        pub(crate) fn below(&mut self, n: usize) -> usize {
             (self.next() % n as u64) as usize
         }
-        fn pick<'s>(&mut self, xs: &[&'s str]) -> &'s str {
+        pub(crate) fn pick<'s>(&mut self, xs: &[&'s str]) -> &'s str {
             xs[self.below(xs.len())]
         }
     }
@@ -1513,6 +1513,12 @@ mod tests {
             "(", ")", "[", "]", "{", "}", ":", ",", "\"", "\\", "-", ".", "e", "_", "1", "a",
             "Some(", "None", "inf", "()", " ", "\n", "'", "#", "r", "b", "+", "..",
         ];
+        mutate_with(r, s, PIECES)
+    }
+
+    /// One to three random edits of `s`: a deletion, a duplication or an insertion of one of
+    /// `pieces`.
+    pub(crate) fn mutate_with(r: &mut Rng, s: &str, pieces: &[&str]) -> String {
         let mut c: Vec<char> = s.chars().collect();
         for _ in 0..1 + r.below(3) {
             let at = r.below(c.len() + 1);
@@ -1525,7 +1531,7 @@ mod tests {
                     c.insert(at, ch);
                 }
                 _ => {
-                    for (k, ch) in r.pick(PIECES).chars().enumerate() {
+                    for (k, ch) in r.pick(pieces).chars().enumerate() {
                         c.insert(at + k, ch);
                     }
                 }
