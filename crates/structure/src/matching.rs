@@ -152,15 +152,8 @@ pub struct MatchOptions<'a> {
 
 const INF: u32 = u32::MAX;
 
-/// Maximum matching of equations to (allowed) variables, Hopcroft-Karp.
-///
-/// Deterministic: the greedy start visits equations in `eq_order` and takes the first free
-/// allowed variable in row order; augmentation phases also follow these orders.
-///
-/// Complexity `O(E sqrt(V))` worst case, typically `O(E)` on sparse models; memory `O(V + E)`.
-/// Fully iterative (no recursion), so million-long augmenting paths are fine.
-pub fn maximum_matching(inc: &Incidence, opts: &MatchOptions<'_>) -> Result<Matching> {
-    let n_eqs = inc.n_eqs();
+/// Checks that `opts.allowed_vars`, if given, has one flag per variable of `inc`.
+fn check_allowed(inc: &Incidence, opts: &MatchOptions<'_>) -> Result<()> {
     let n_vars = inc.n_vars();
     if let Some(a) = opts.allowed_vars {
         if a.len() != n_vars {
@@ -171,29 +164,46 @@ pub fn maximum_matching(inc: &Incidence, opts: &MatchOptions<'_>) -> Result<Matc
             });
         }
     }
+    Ok(())
+}
+
+/// The matching a search starts from: `opts.seed` (checked to be a matching of `inc` that
+/// uses only allowed variables), or the empty one.
+fn start_matching(inc: &Incidence, opts: &MatchOptions<'_>) -> Result<Matching> {
+    let Some(s) = opts.seed else {
+        return Ok(Matching::new(inc.n_eqs(), inc.n_vars()));
+    };
+    crate::verify::verify_matching(inc, s)?;
+    if let Some(a) = opts.allowed_vars {
+        for (v, e) in s.var_to_eq().iter().enumerate() {
+            if e.is_some() && !a[v] {
+                return Err(StructureError::InvalidMatching(format!(
+                    "seed matches disallowed {}",
+                    VarId::from_idx(v)
+                )));
+            }
+        }
+    }
+    Ok(s.clone())
+}
+
+/// Maximum matching of equations to (allowed) variables, Hopcroft-Karp.
+///
+/// Deterministic: the greedy start visits equations in `eq_order` and takes the first free
+/// allowed variable in row order; augmentation phases also follow these orders.
+///
+/// Complexity `O(E sqrt(V))` worst case, typically `O(E)` on sparse models; memory `O(V + E)`.
+/// Fully iterative (no recursion), so million-long augmenting paths are fine.
+pub fn maximum_matching(inc: &Incidence, opts: &MatchOptions<'_>) -> Result<Matching> {
+    check_allowed(inc, opts)?;
+    let n_eqs = inc.n_eqs();
     // The identity order is not materialized: the loops below map a position to an equation.
     let order = match opts.eq_order {
         Some(g) => Some(eq_order(n_eqs, Some(g))?),
         None => None,
     };
 
-    let mut m = match opts.seed {
-        Some(s) => {
-            crate::verify::verify_matching(inc, s)?;
-            if let Some(a) = opts.allowed_vars {
-                for (v, e) in s.var_to_eq().iter().enumerate() {
-                    if e.is_some() && !a[v] {
-                        return Err(StructureError::InvalidMatching(format!(
-                            "seed matches disallowed {}",
-                            VarId::from_idx(v)
-                        )));
-                    }
-                }
-            }
-            s.clone()
-        }
-        None => Matching::new(n_eqs, n_vars),
-    };
+    let mut m = start_matching(inc, opts)?;
     // One instance per variable filter, so the unrestricted case tests nothing per entry.
     match opts.allowed_vars {
         None => hopcroft_karp(inc, order.as_deref(), |_| true, &mut m),
@@ -383,37 +393,12 @@ pub(crate) fn maximum_matching_reference(
     inc: &Incidence,
     opts: &MatchOptions<'_>,
 ) -> Result<Matching> {
+    check_allowed(inc, opts)?;
     let n_eqs = inc.n_eqs();
-    let n_vars = inc.n_vars();
-    if let Some(a) = opts.allowed_vars {
-        if a.len() != n_vars {
-            return Err(StructureError::LengthMismatch {
-                what: "allowed_vars",
-                expected: n_vars,
-                got: a.len(),
-            });
-        }
-    }
     let allowed = |v: VarId| opts.allowed_vars.is_none_or(|a| a[v.idx()]);
     let order = eq_order(n_eqs, opts.eq_order)?;
 
-    let mut m = match opts.seed {
-        Some(s) => {
-            crate::verify::verify_matching(inc, s)?;
-            if let Some(a) = opts.allowed_vars {
-                for (v, e) in s.var_to_eq().iter().enumerate() {
-                    if e.is_some() && !a[v] {
-                        return Err(StructureError::InvalidMatching(format!(
-                            "seed matches disallowed {}",
-                            VarId::from_idx(v)
-                        )));
-                    }
-                }
-            }
-            s.clone()
-        }
-        None => Matching::new(n_eqs, n_vars),
-    };
+    let mut m = start_matching(inc, opts)?;
 
     // Greedy start.
     for &e in &order {
