@@ -45,6 +45,16 @@ struct Cur<'a> {
 }
 
 impl<'a> Cur<'a> {
+    /// A cursor at byte `pos` of `src` (file `file`).
+    fn new(src: &'a str, file: FileId, pos: usize) -> Self {
+        Self {
+            src,
+            b: src.as_bytes(),
+            pos,
+            file,
+        }
+    }
+
     /// The next byte after the whitespace the lexer skips without leaving the plain subset.
     #[inline]
     fn peek(&mut self) -> Option<u8> {
@@ -200,12 +210,7 @@ pub(crate) fn entries<'t>(
     scratch: &mut Scratch,
     mut take: impl FnMut(&'t str, Span, Component),
 ) -> Option<usize> {
-    let mut cur = Cur {
-        src,
-        b: src.as_bytes(),
-        pos,
-        file,
-    };
+    let mut cur = Cur::new(src, file, pos);
     let mut taken = None;
     while let Some((key, span)) = cur.string().filter(|(k, _)| is_identifier(k)) {
         if cur.eat(b':').is_none() {
@@ -232,12 +237,7 @@ pub(crate) fn connections(
     pos: usize,
     mut take: impl FnMut(Connection),
 ) -> Option<usize> {
-    let mut cur = Cur {
-        src,
-        b: src.as_bytes(),
-        pos,
-        file,
-    };
+    let mut cur = Cur::new(src, file, pos);
     let mut taken = None;
     while let Some(c) = connection(&mut cur) {
         take(c);
