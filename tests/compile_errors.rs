@@ -11,18 +11,30 @@ fn err_dir() -> PathBuf {
 
 /// Renders every diagnostic of loading and compiling `path`, with the path shown relative to the
 /// workspace root so the snapshot does not depend on the checkout location.
+/// Both compile entry points run: the borrowing one and the one that frees the netlist after
+/// instantiation (`compile_owned`, what the command line uses) must report the same.
 fn render(path: &Path) -> String {
     let rel = format!(
         "models/tests/err/{}",
         path.file_name().unwrap().to_string_lossy()
     );
     let text = std::fs::read_to_string(path).unwrap();
-    let result = t2t::load_str(&rel, &text)
-        .and_then(|m| t2t::compile(&m, &t2t::CompileOptions::default()).map(|_| ()));
-    match result {
+    let opts = t2t::CompileOptions::default();
+    let shown = |result: Result<(), t2t::Failure>| match result {
         Ok(()) => String::from("(compiled without error)\n"),
         Err(f) => f.diagnostics.join("\n") + "\n",
-    }
+    };
+    let borrowed =
+        shown(t2t::load_str(&rel, &text).and_then(|m| t2t::compile(&m, &opts).map(|_| ())));
+    let owned =
+        shown(t2t::load_string(&rel, text).and_then(|m| t2t::compile_owned(m, &opts).map(|_| ())));
+    assert_eq!(
+        borrowed,
+        owned,
+        "{}: compile and compile_owned report differently",
+        path.display()
+    );
+    borrowed
 }
 
 #[test]

@@ -10,10 +10,11 @@
 //!
 //! Every model and size runs in a fresh child process (the bench binary re-invoked with the
 //! hidden `--child` option) so that the peak resident memory (`VmHWM`) is per model. The child
-//! goes through the real front end: generate the RON text, [`t2t::load_str`], [`t2t::compile`].
-//! `t2t::compile` reports its wall time and `CompiledModel::stats.timings` the alias, structure
+//! goes through the real front end as the command line does: generate the RON text,
+//! [`t2t::load_string`] (the model keeps the text as its source), [`t2t::compile_owned`] (the
+//! netlist is freed once the flat model is built). `t2t::compile_owned` reports its wall time and `CompiledModel::stats.timings` the alias, structure
 //! and codegen stages; instantiation (netlist to flat model) is the rest of the compile time.
-//! `load_compile_s` (netlist text to compiled model: `load` plus `t2t::compile`) is what the
+//! `load_compile_s` (netlist text to compiled model: `load` plus the compile) is what the
 //! targets and the SUMMARY line judge; `total_s` adds the bench's own generation of the RON
 //! text. `cpu_s` is the CPU time of all threads of the child over the whole run; `minflt` its
 //! minor page faults from the netlist text on (each a first touch of a 4 KiB page).
@@ -390,16 +391,20 @@ fn child(model: &str, n: usize, split: bool) -> Result<(), String> {
     let cpu0 = cpu_s();
     let t = Instant::now();
     let text = generate(model, n)?;
+    let ron_mib = text.len() as f64 / (1024.0 * 1024.0);
     let generate_s = t.elapsed().as_secs_f64();
     // From the netlist text in memory on, like `load_compile_s`.
     let faults0 = minor_faults();
     let t = Instant::now();
-    let loaded = t2t::load_str(&format!("{model}_{n}.ron"), &text).map_err(|f| f.to_string())?;
+    // As a command-line run: the model owns its text, and the netlist is freed once the flat
+    // model is built (`t2t::compile_owned`).
+    let loaded = t2t::load_string(&format!("{model}_{n}.ron"), text).map_err(|f| f.to_string())?;
     let load_s = t.elapsed().as_secs_f64();
     let (stats, compile_s, instantiate_s) = if split {
         let t = Instant::now();
         let (flat, diags, _index, _info) =
             t2t_compile::instantiate(loaded.netlist(), t2t::registry(), &[]);
+        drop(loaded);
         let instantiate_s = t.elapsed().as_secs_f64();
         let flat = flat.ok_or_else(|| {
             diags
@@ -420,8 +425,8 @@ fn child(model: &str, n: usize, split: bool) -> Result<(), String> {
         std::mem::forget(compiled);
         (stats, compile_s, instantiate_s)
     } else {
-        let compiled =
-            t2t::compile(&loaded, &t2t::CompileOptions::default()).map_err(|f| f.to_string())?;
+        let compiled = t2t::compile_owned(loaded, &t2t::CompileOptions::default())
+            .map_err(|f| f.to_string())?;
         let stats = compiled.model().stats.clone();
         let stages: f64 = stats.timings.iter().map(|(_, s)| s).sum();
         let compile_s = compiled.compile_s;
@@ -454,13 +459,12 @@ fn child(model: &str, n: usize, split: bool) -> Result<(), String> {
         " compile_s={compile_s:.3} cpu_s={cpu_total_s:.3} minflt={faults} peak_mib={:.0} ron_mib={:.1} components={} flat_equations={} \
          solver_unknowns={} jacobian_nnz={}",
         peak_mib(),
-        text.len() as f64 / (1024.0 * 1024.0),
+        ron_mib,
         stats.components,
         stats.flat_equations,
         stats.solver_unknowns,
         stats.jacobian_nnz
     );
-    std::mem::forget(loaded);
     println!("{line}");
     Ok(())
 }

@@ -61,7 +61,7 @@ fn load_and_compile(m: &ModelArgs) -> Result<engine::Compiled, CliError> {
         free: m.free.clone(),
         ..Default::default()
     };
-    engine::compile(&model, &opts).map_err(|f| CliError::Model(f.diagnostics))
+    engine::compile_owned(model, &opts).map_err(|f| CliError::Model(f.diagnostics))
 }
 
 /// `t2t check`.

@@ -42,6 +42,6 @@ pub use diag::{
     codes, did_you_mean, did_you_mean_hint, edit_distance, has_errors, render_all, Code,
     Diagnostic, Severity,
 };
-pub use load::{load, load_str, load_virtual, load_with, LoadOptions, Netlist};
+pub use load::{load, load_str, load_string, load_virtual, load_with, LoadOptions, Netlist};
 pub use schema::*;
 pub use span::{FileId, SourceFile, SourceMap, Span, Spanned};

@@ -142,13 +142,18 @@ pub fn load_virtual(root: &str, files: &[(&str, &str)]) -> (Option<Netlist>, Vec
 
 /// Loads a model from text; `name` is used in messages and as the base for subsystem paths.
 pub fn load_str(name: &str, text: &str) -> (Option<Netlist>, Vec<Diagnostic>) {
+    load_string(name, text.to_string())
+}
+
+/// [`load_str`] of a text the netlist keeps (as its source, for diagnostics) instead of a copy.
+pub fn load_string(name: &str, text: String) -> (Option<Netlist>, Vec<Diagnostic>) {
     let opts = LoadOptions::default();
     let mut l = Loader::new(&opts);
     let path = Path::new(name);
     if let Ok(c) = path.canonicalize() {
         l.by_canon.insert(c, None);
     }
-    let root = l.parse_text(name, path, text.to_string(), String::new(), None);
+    let root = l.parse_text(name, path, text, String::new(), None);
     l.finish(root)
 }
 

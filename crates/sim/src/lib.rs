@@ -40,7 +40,7 @@ pub use results::Results;
 pub use t2t_compile::CompiledModel;
 use t2t_compile::{ModelInfo, SpanIndex};
 use t2t_domain::Registry;
-use t2t_netlist::{Diagnostic, Netlist};
+use t2t_netlist::{Diagnostic, Netlist, SourceMap};
 use t2t_solve::{
     DaeProblem, Direction, Integrator, Options, Outcome, ResidualError, Sparsity, VarKind,
 };
@@ -111,6 +111,15 @@ pub fn load(path: &Path) -> Result<Model, Failure> {
 /// Every problem in the text, rendered.
 pub fn load_str(name: &str, text: &str) -> Result<Model, Failure> {
     let (net, diags) = t2t_netlist::load_str(name, text);
+    finish_load(net, diags)
+}
+
+/// [`load_str`] of a text the model keeps (as its source, for diagnostics) instead of a copy.
+///
+/// # Errors
+/// Every problem in the text, rendered.
+pub fn load_string(name: &str, text: String) -> Result<Model, Failure> {
+    let (net, diags) = t2t_netlist::load_string(name, text);
     finish_load(net, diags)
 }
 
@@ -469,10 +478,45 @@ pub fn compile(model: &Model, opts: &CompileOptions) -> Result<Compiled, Failure
             diagnostics: render(&diags, net),
         });
     };
+    finish_compile(flat, &index, info, &net.sources, t)
+}
+
+/// [`compile`] for a caller that does not need the model afterwards (a command-line run, a
+/// benchmark): the netlist's components, connections and parameter texts are freed once the
+/// flat model is built, before the structural stages reach the compile's peak memory (a large
+/// netlist holds hundreds of megabytes). Only the source texts stay, for the diagnostics. The
+/// result is the same as that of [`compile`].
+///
+/// # Errors
+/// As [`compile`].
+pub fn compile_owned(model: Model, opts: &CompileOptions) -> Result<Compiled, Failure> {
+    let t = Instant::now();
+    let net = model.netlist;
+    let (flat, diags, index, info) =
+        t2t_compile::instantiate_with(&net, registry(), &opts.set, &opts.free);
+    let Some(flat) = flat else {
+        return Err(Failure {
+            diagnostics: render(&diags, &net),
+        });
+    };
+    let Netlist { files, sources, .. } = net;
+    drop(files);
+    finish_compile(flat, &index, info, &sources, t)
+}
+
+/// The structural stages and code generation of an instantiated model, with errors rendered
+/// against `sources`; `t` is when the compilation started.
+fn finish_compile(
+    flat: t2t_compile::FlatModel,
+    index: &SpanIndex,
+    info: ModelInfo,
+    sources: &SourceMap,
+    t: Instant,
+) -> Result<Compiled, Failure> {
     let compiled = t2t_compile::compile_flat(flat).map_err(|errors| Failure {
         diagnostics: errors
             .iter()
-            .map(|e| diagnostic_of(&index, e).render(&net.sources))
+            .map(|e| diagnostic_of(index, e).render(sources))
             .collect(),
     })?;
     Ok(Compiled {
