@@ -500,8 +500,19 @@ pub fn compile_owned(model: Model, opts: &CompileOptions) -> Result<Compiled, Fa
         });
     };
     let Netlist { files, sources, .. } = net;
-    drop(files);
-    finish_compile(flat, &index, info, &sources, t)
+    // Hundreds of thousands of small blocks for a large model: freed on the other core while
+    // this one runs the structural stages (which use one core), and waited for before
+    // returning, so no work outlives the call.
+    let freeing = std::thread::Builder::new()
+        .name("t2t-free-netlist".into())
+        .spawn(move || drop(files))
+        .ok();
+    let compiled = finish_compile(flat, &index, info, &sources, t);
+    if let Some(f) = freeing {
+        // A panic in a destructor is not this compile's failure: the result stands.
+        let _ = f.join();
+    }
+    compiled
 }
 
 /// The structural stages and code generation of an instantiated model, with errors rendered
