@@ -112,17 +112,15 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
         for &(s, e) in &eliminated.solved {
             map[s.0 as usize] = Some(e);
         }
-        let earlier: Vec<(usize, t2t_expr::ExprId)> = replacement
-            .iter()
-            .enumerate()
-            .filter_map(|(i, r)| r.map(|r| (i, r)))
-            .collect();
-        let roots: Vec<t2t_expr::ExprId> = earlier.iter().map(|e| e.1).collect();
+        // The earlier replacements in symbol order, rewritten and written back in that order
+        // (no list of their symbols: millions of entries in a large model).
+        let roots: Vec<t2t_expr::ExprId> = replacement.iter().flatten().copied().collect();
         let rewritten = flat
             .arena
             .substitute_many(&roots, &mut |s| map.get(s.0 as usize).copied().flatten());
-        for ((i, _), r) in earlier.into_iter().zip(rewritten) {
-            replacement[i] = Some(r);
+        drop(roots);
+        for (r, new) in replacement.iter_mut().flatten().zip(rewritten) {
+            *r = new;
         }
         for &(s, e) in &eliminated.solved {
             replacement[s.0 as usize] = Some(e);

@@ -34,9 +34,11 @@ impl Scratch {
     /// Starts a traversal over an arena of `n` nodes: nothing is marked afterwards.
     pub(crate) fn begin(&mut self, n: usize) {
         if self.stamp.len() < n {
-            // Grow geometrically so an arena growing between queries costs amortized O(1).
-            let want = n.max(self.stamp.len() * 3 / 2);
-            self.stamp.resize(want, 0);
+            // Exactly `n` stamps: traversals only mark nodes below `n`, and every stamp written
+            // here is a page touched (a few bytes per arena node in a large model). `resize`
+            // grows the capacity geometrically, so a growing arena still costs amortized O(1),
+            // and capacity not yet filled is address space, not memory.
+            self.stamp.resize(n, 0);
         }
         self.epoch = self.epoch.wrapping_add(1);
         if self.epoch == 0 {
@@ -96,7 +98,8 @@ impl Scratch {
     /// of the current traversal; substitution stores each node's replacement there).
     pub(crate) fn reserve_pos(&mut self, n: usize) {
         if self.pos.len() < n {
-            self.pos.resize(n.max(self.stamp.len()), 0);
+            // Exactly `n` entries, as the stamps in `begin`.
+            self.pos.resize(n, 0);
         }
     }
 
