@@ -107,6 +107,11 @@ impl Bits {
         self.0[i / 64] |= 1 << (i % 64);
     }
 
+    /// Whether `i` is a member (false beyond the bound).
+    fn contains(&self, i: usize) -> bool {
+        self.0.get(i / 64).is_some_and(|w| w & (1 << (i % 64)) != 0)
+    }
+
     /// The smallest member at or above `from`.
     fn next_from(&self, from: usize) -> Option<usize> {
         let mut w = from / 64;
@@ -368,7 +373,7 @@ fn round(
     let mut removed = vec![false; residuals.len()];
     let mut used = vec![false; connection_aliases.len()];
     // Symbols made non-roots, and symbols ever bound, in the order it happened.
-    let mut children: Vec<usize> = Vec::new();
+    let mut children: Vec<u32> = Vec::new();
     let mut ever_bound: Vec<usize> = Vec::new();
     let mut n_aliases = 0;
     let mut n_constants = 0;
@@ -411,7 +416,7 @@ fn round(
                     (ra, rb)
                 };
                 uf.link(child, parent, rel);
-                children.push(child);
+                children.push(child as u32);
                 let b_child = bound[child].take();
                 if let Some(c) = b_child {
                     // child = c and child = rel * parent -> parent = rel * c
@@ -440,7 +445,7 @@ fn round(
     // one made a non-root here is still visited if the sweep had not passed it yet).
     let mut pending = Bits::new(n);
     for &c in &children {
-        pending.set(c);
+        pending.set(c as usize);
     }
     let mut next = 0;
     while let Some(a) = pending.next_from(next) {
@@ -454,7 +459,7 @@ fn round(
             let (rdr, sdr) = uf.find(dr.0 as usize);
             if rda != rdr {
                 uf.link(rda, rdr, sda * s * sdr);
-                children.push(rda);
+                children.push(rda as u32);
                 if rda > a && rda < n {
                     pending.set(rda);
                 }
@@ -469,7 +474,7 @@ fn round(
     // most once, so the children are distinct and a bitset holds them.
     let mut child_set = Bits::new(total);
     for &c in &children {
-        child_set.set(c);
+        child_set.set(c as usize);
     }
     drop(children);
     for a in child_set.ones() {
@@ -659,12 +664,29 @@ pub fn eliminate_all(
             break;
         }
         replacement.resize(m.syms.len(), None);
-        // This round's map, dense by symbol.
-        let mut map: Vec<Option<ExprId>> = vec![None; m.syms.len()];
+        // The earlier replacements, before this round's bindings are written over `replacement`.
+        let earlier: Vec<ExprId> = eliminated
+            .iter()
+            .map(|&i| replacement[i].expect("eliminated symbols have a replacement"))
+            .collect();
+        let n_earlier = eliminated.len();
+        // This round's map is `replacement` restricted to the symbols bound in it (a bit per
+        // symbol instead of a second dense table of expressions).
+        let mut this_round = Bits::new(m.syms.len());
         for &(s, e) in &r.bindings {
-            map[s.0 as usize] = Some(e);
+            this_round.set(s.0 as usize);
+            if replacement[s.0 as usize].is_none() {
+                eliminated.push(s.0 as usize);
+            }
+            replacement[s.0 as usize] = Some(e);
         }
-        let mut lookup = |s: SymId| map.get(s.0 as usize).copied().flatten();
+        let mut lookup = |s: SymId| {
+            if this_round.contains(s.0 as usize) {
+                replacement[s.0 as usize]
+            } else {
+                None
+            }
+        };
         let (mut next_res, mut next_kept) = (Vec::new(), Vec::new());
         for (i, &res) in residuals.iter().enumerate() {
             if !r.removed[i] {
@@ -681,22 +703,15 @@ pub fn eliminate_all(
         }
         residuals = rewritten;
         kept = next_kept;
-        // Compose: earlier replacements are rewritten in terms of this round's survivors.
-        if !eliminated.is_empty() {
-            let roots: Vec<ExprId> = eliminated
-                .iter()
-                .map(|&i| replacement[i].expect("eliminated symbols have a replacement"))
-                .collect();
-            let rewritten = m.arena.substitute_many(&roots, &mut lookup);
-            for (&i, e) in eliminated.iter().zip(rewritten) {
-                replacement[i] = Some(e);
+        // Compose: earlier replacements are rewritten in terms of this round's survivors (a
+        // symbol bound again in this round keeps its new binding).
+        if !earlier.is_empty() {
+            let rewritten = m.arena.substitute_many(&earlier, &mut lookup);
+            for (&i, e) in eliminated[..n_earlier].iter().zip(rewritten) {
+                if !this_round.contains(i) {
+                    replacement[i] = Some(e);
+                }
             }
-        }
-        for &(s, e) in &r.bindings {
-            if replacement[s.0 as usize].is_none() {
-                eliminated.push(s.0 as usize);
-            }
-            replacement[s.0 as usize] = Some(e);
         }
     }
     replacement.resize(m.syms.len(), None);
@@ -735,6 +750,7 @@ mod tests {
         }
         assert_eq!(seen, [0, 63, 64, 100, 130, 199]);
         assert_eq!(Bits::new(0).next_from(0), None);
+        assert!(b.contains(100) && b.contains(0) && !b.contains(1) && !b.contains(1000));
     }
 
     fn var(m: &mut FlatModel, name: &str) -> ExprId {

@@ -93,6 +93,64 @@ impl AccessTable {
     }
 }
 
+/// The blocks of a sorted system, in evaluation order: each block's equation rows and the
+/// columns matched to them, as slices of two flat lists. A large model has hundreds of
+/// thousands of one-equation blocks, and a pair of vectors per block costs two allocations
+/// (about 80 bytes) where the flat lists take 12 bytes.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct DaeBlocks {
+    rows: Vec<u32>,
+    cols: Vec<u32>,
+    /// `starts[b]..starts[b + 1]` is block `b` in both lists.
+    starts: Vec<u32>,
+}
+
+impl DaeBlocks {
+    /// Appends a block (`rows` and `cols` of equal length).
+    ///
+    /// # Panics
+    /// When the lengths differ or the lists would exceed 2^32 - 1 entries.
+    pub fn push(
+        &mut self,
+        rows: impl IntoIterator<Item = u32>,
+        cols: impl IntoIterator<Item = u32>,
+    ) {
+        if self.starts.is_empty() {
+            self.starts.push(0);
+        }
+        self.rows.extend(rows);
+        self.cols.extend(cols);
+        assert_eq!(
+            self.rows.len(),
+            self.cols.len(),
+            "a block has as many rows as columns"
+        );
+        self.starts
+            .push(u32::try_from(self.rows.len()).expect("fewer than 2^32 block entries"));
+    }
+
+    /// Number of blocks.
+    pub fn len(&self) -> usize {
+        self.starts.len().saturating_sub(1)
+    }
+
+    /// Whether there is no block.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Block `b`: (equation rows, column indices).
+    pub fn get(&self, b: usize) -> (&[u32], &[u32]) {
+        let (lo, hi) = (self.starts[b] as usize, self.starts[b + 1] as usize);
+        (&self.rows[lo..hi], &self.cols[lo..hi])
+    }
+
+    /// The blocks in evaluation order.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = (&[u32], &[u32])> + '_ {
+        (0..self.len()).map(|b| self.get(b))
+    }
+}
+
 /// The index-1 DAE after structural analysis.
 #[derive(Clone, Debug, Default)]
 pub struct Dae {
@@ -107,7 +165,7 @@ pub struct Dae {
     /// Sizes of the blocks of the block lower triangular order of the index-1 system.
     pub block_sizes: Vec<usize>,
     /// Per block: (equation rows, column indices) in evaluation order.
-    pub blocks: Vec<(Vec<u32>, Vec<u32>)>,
+    pub blocks: DaeBlocks,
     /// Equations differentiated by index reduction: (text, times).
     pub differentiated: Vec<(String, u32)>,
     /// Derivatives made algebraic (dummy derivatives).
@@ -866,12 +924,13 @@ fn finish(
         });
     }
     let blt = st::blt(&inc1, &m1).map_err(serr)?;
-    let mut blocks = Vec::with_capacity(blt.n_blocks());
+    let mut blocks = DaeBlocks {
+        rows: Vec::with_capacity(blt.eq_order().len()),
+        cols: Vec::with_capacity(blt.eq_order().len()),
+        starts: Vec::with_capacity(blt.n_blocks() + 1),
+    };
     for b in blt.blocks() {
-        blocks.push((
-            b.eqs.iter().map(|e| e.0).collect(),
-            b.vars.iter().map(|v| v.0).collect(),
-        ));
+        blocks.push(b.eqs.iter().map(|e| e.0), b.vars.iter().map(|v| v.0));
     }
     let dae = Dae {
         equations: rows,
@@ -889,6 +948,28 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dae_blocks_keep_each_block_in_order() {
+        let mut b = DaeBlocks::default();
+        assert!(b.is_empty());
+        assert_eq!(b.iter().count(), 0);
+        b.push([3], [7]);
+        b.push([0, 2, 1], [4, 5, 6]);
+        b.push([], []);
+        assert_eq!(b.len(), 3);
+        let got: Vec<(Vec<u32>, Vec<u32>)> =
+            b.iter().map(|(r, c)| (r.to_vec(), c.to_vec())).collect();
+        assert_eq!(
+            got,
+            [
+                (vec![3], vec![7]),
+                (vec![0, 2, 1], vec![4, 5, 6]),
+                (vec![], vec![])
+            ]
+        );
+        assert_eq!(b.get(1), (&[0, 2, 1][..], &[4, 5, 6][..]));
+    }
 
     #[test]
     fn sort_dedup_from_touches_only_the_tail() {

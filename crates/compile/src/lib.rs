@@ -19,7 +19,7 @@ mod flat;
 pub mod instantiate;
 pub mod reduce;
 
-pub use analyze::{Access, Dae, DaeEquation};
+pub use analyze::{Access, Dae, DaeBlocks, DaeEquation};
 pub use codegen::{CompileStats, CompiledModel, Workspaces, BANK_P, BANK_Y, BANK_YP};
 pub use connect::MIXING_EPS;
 pub use error::{Anchor, CompileError, EqRef};

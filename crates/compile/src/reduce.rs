@@ -153,7 +153,7 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
         }
     };
 
-    for (rows, cols) in &dae.blocks {
+    for (rows, cols) in dae.blocks.iter() {
         let has_state = cols.iter().any(|&c| dae.differential[c as usize]);
         if has_state {
             continue;
@@ -273,7 +273,7 @@ fn reduce_impl(m: &mut FlatModel, dae: &Dae, inc1: Option<&st::Incidence>) -> (D
         differential,
         access,
         block_sizes: Vec::new(),
-        blocks: Vec::new(),
+        blocks: crate::analyze::DaeBlocks::default(),
         differentiated: dae.differentiated.clone(),
         dummies: dae.dummies.clone(),
     };
