@@ -1269,15 +1269,16 @@ impl Arena {
         let mut order = std::mem::take(&mut sc.order);
         order.clear();
         self.collect(roots, &mut sc, &mut order);
-        // The replacement of each visited node is written over its slot of `sc.pos` (by node id,
-        // not by position in `order`): one read per operand instead of a position lookup and a
-        // read of a table parallel to `order`. Nodes made below are never operands of visited
-        // nodes, so the table needs no room for them.
-        sc.reserve_pos(self.nodes.len());
+        // The replacement of each visited node is written over its stamp (by node id, not by
+        // position in `order`): one read per operand instead of a position lookup and a read of
+        // a table parallel to `order`, and no second table by node to touch (the stamps of the
+        // visited nodes are in memory already). Nodes are rebuilt children first, so an
+        // operand's stamp holds its replacement when its parent reads it; nodes made below are
+        // never operands of visited nodes. The stamps are cleared again afterwards.
         let mut argbuf: Vec<ExprId> = Vec::new();
         for &e in &order {
             let node = self.nodes[e.index()];
-            let repl = &sc.pos;
+            let repl = &sc.stamp;
             let get = |x: ExprId| ExprId(repl[x.index()]);
             let replaced = match node {
                 Node::Const(_) | Node::Time => e,
@@ -1325,9 +1326,10 @@ impl Arena {
                     }
                 }
             };
-            sc.pos[e.index()] = replaced.0;
+            sc.stamp[e.index()] = replaced.0;
         }
-        let out = roots.iter().map(|&r| ExprId(sc.pos[r.index()])).collect();
+        let out = roots.iter().map(|&r| ExprId(sc.stamp[r.index()])).collect();
+        sc.unmark(&order);
         sc.order = order;
         self.scratch.give_mut(sc);
         out
@@ -1550,6 +1552,30 @@ mod tests {
         let e2 = ar.substitute(e, |s| (s == SymId(0)).then_some(three));
         let v = ar.eval(e2, &mut |_| 2.0, 0.0);
         assert_eq!(v, 6.0);
+    }
+
+    #[test]
+    fn traversals_after_a_substitution_see_no_stale_marks() {
+        // Substitution keeps replacements in the traversal stamps: ids equal to the epochs that
+        // follow must not read as marks in the next traversals.
+        let mut ar = Arena::new();
+        let syms: Vec<ExprId> = (0..8).map(|i| ar.sym(SymId(i))).collect();
+        let mut e = syms[0];
+        for &x in &syms[1..] {
+            e = ar.add(e, x);
+            e = ar.mul(e, x);
+        }
+        let one = ar.one();
+        for round in 0..40u32 {
+            let s = SymId(round % 8);
+            let before = ar.reachable(&[e]);
+            let r = ar.substitute(e, |x| (x == s).then_some(one));
+            assert_eq!(ar.reachable(&[e]), before, "round {round}");
+            let mut syms_r = Vec::new();
+            ar.symbols(r, &mut syms_r);
+            assert!(!syms_r.contains(&s));
+            assert_eq!(syms_r.len(), 7);
+        }
     }
 
     #[test]

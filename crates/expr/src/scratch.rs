@@ -95,11 +95,24 @@ impl Scratch {
     }
 
     /// Makes `pos` hold at least `n` entries (its contents only mean something for the nodes
-    /// of the current traversal; substitution stores each node's replacement there).
+    /// of the current traversal).
     pub(crate) fn reserve_pos(&mut self, n: usize) {
         if self.pos.len() < n {
-            // Exactly `n` entries, as the stamps in `begin`.
-            self.pos.resize(n, 0);
+            // Fresh zeroed memory instead of the old table grown: positions mean nothing across
+            // traversals, and the traversals that number their nodes (derivatives, evaluation)
+            // are mostly small, so only the pages of the entries they write are ever touched.
+            // Overshooting costs address space only.
+            let want = n.max(self.pos.len() * 3 / 2);
+            self.pos = Vec::new();
+            self.pos = vec![0; want];
+        }
+    }
+
+    /// Clears the stamps of `nodes` (marked in this traversal) after a traversal that stored
+    /// other values in them, so that no stamp can equal a later epoch. 0 is never an epoch.
+    pub(crate) fn unmark(&mut self, nodes: &[ExprId]) {
+        for &e in nodes {
+            self.stamp[e.index()] = 0;
         }
     }
 
