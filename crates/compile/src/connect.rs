@@ -80,6 +80,11 @@ pub(crate) fn connect(m: &mut FlatModel) -> Vec<CompileError> {
     if !errors.is_empty() {
         return errors;
     }
+    // At most one alias per port variable (a set of k ports gives k - 1 across aliases, one
+    // flow alias for two ports, one stream alias per `inStream` placeholder): reserved once, the
+    // untouched rest costs no memory, and a list this long that grows is copied over and over.
+    m.connection_aliases
+        .reserve(n.saturating_mul(crate::flat::MAX_PORT_VARS));
     let mut out = Out {
         m,
         text: String::new(),

@@ -691,12 +691,17 @@ impl Flattener {
     /// Unused capacity of these front-to-back lists costs address space, not memory.
     pub fn with_capacity(components: usize) -> Self {
         let mut f = Self::default();
-        // Generous per-component estimates (a thermal mass writes ~10 nodes and ~5 symbols, a
-        // gas orifice ~90 nodes): reserved but untouched pages are never faulted in.
-        f.model.arena.reserve_nodes(components.saturating_mul(32));
-        f.model.syms.reserve(components.saturating_mul(8));
-        f.model.names.reserve(components.saturating_mul(8), 20);
-        f.model.equations.reserve(components.saturating_mul(4));
+        // Generous per-component estimates, above what the largest generated models need (the
+        // gas chain: about 51 nodes, 23 symbols of about 27 bytes of name, 15 equations and 2.5
+        // ports per component): reserved but untouched pages are never faulted in, while a list
+        // that outgrows its capacity below malloc's mmap threshold (up to 32 MiB) is copied
+        // into a new block, every page of which is touched again.
+        f.model.arena.reserve_nodes(components.saturating_mul(64));
+        f.model.syms.reserve(components.saturating_mul(32));
+        f.model.names.reserve(components.saturating_mul(32), 32);
+        f.model.equations.reserve(components.saturating_mul(16));
+        f.model.ports.reserve(components.saturating_mul(4));
+        f.model.instances.reserve(components);
         f
     }
 
@@ -819,6 +824,13 @@ impl Flattener {
         self.model
             .connections
             .push(ports.into_iter().map(PortRef::Path));
+    }
+
+    /// Room for `sets` more connection sets with `ends` ends in all.
+    pub(crate) fn reserve_connections(&mut self, sets: usize, ends: usize) {
+        let c = &mut self.model.connections;
+        c.set_ends.reserve(sets);
+        c.ends.reserve(ends);
     }
 
     /// Records a connection set of ports given by index or path.

@@ -305,9 +305,10 @@ struct Ctx<'a> {
     info: ModelInfo,
     /// Initial equations of model files: (prefix, equation).
     initial: Vec<(String, nl::Equation)>,
-    /// The span of every end of every connection, in the order the flattener stores them (for
-    /// the diagnostics of connection errors).
-    conn_spans: Vec<Span>,
+    /// The files whose connections were recorded, in order: the spans of the connection ends,
+    /// in the order the flattener stores them, are those of these files' connection paths (for
+    /// the diagnostics of connection errors; a list of spans would cost 24 bytes per end).
+    conn_files: Vec<FileIdx>,
     /// Reused for the full path of each component parameter.
     param_path: String,
     /// Reused for the variable overrides of each component.
@@ -337,6 +338,9 @@ pub fn instantiate_with(
     set: &[(String, f64)],
     free: &[String],
 ) -> (Option<FlatModel>, Vec<Diagnostic>, SpanIndex, ModelInfo) {
+    // The lists that grow by a component (or a parameter, or a connection end) reserved once:
+    // counted over the files, as if each were instantiated once.
+    let components: usize = net.files.iter().map(|f| f.components.len()).sum();
     let mut ctx = Ctx {
         net,
         reg,
@@ -344,16 +348,25 @@ pub fn instantiate_with(
         used_set: vec![false; set.len()],
         free,
         used_free: vec![false; free.len()],
-        flat: Flattener::with_capacity(net.files.iter().map(|f| f.components.len()).sum()),
+        flat: Flattener::with_capacity(components),
         diags: Vec::new(),
         index: SpanIndex::default(),
         info: ModelInfo::default(),
         initial: Vec::new(),
-        conn_spans: Vec::new(),
+        conn_files: Vec::new(),
         param_path: String::new(),
         overrides: VarOverrides::default(),
         values: Vec::new(),
     };
+    let params: usize = net
+        .files
+        .iter()
+        .flat_map(|f| &f.components)
+        .map(|c| c.params.len())
+        .sum();
+    ctx.index.components.reserve(components);
+    ctx.index.params.reserve(params);
+    ctx.info.instances.reserve(components);
     let root = net.root_file();
     ctx.index.root = Some(root.span);
     ctx.info.experiment = root.experiment.clone();
@@ -397,7 +410,7 @@ pub fn instantiate_with(
         mut diags,
         mut index,
         info,
-        conn_spans,
+        conn_files,
         ..
     } = ctx;
     if diags.iter().any(Diagnostic::is_error) {
@@ -413,7 +426,13 @@ pub fn instantiate_with(
         }
     } else {
         // The first span given for each port path, now that they are needed.
-        for (end, &span) in m.connections.ends().zip(&conn_spans) {
+        let conn_spans = conn_files
+            .iter()
+            .filter_map(|&f| net.file(f))
+            .flat_map(|f| &f.connections)
+            .flat_map(|c| &c.paths)
+            .map(|p| p.span);
+        for (end, span) in m.connections.ends().zip(conn_spans) {
             let path = match end {
                 Ok(i) => m.ports[i as usize].path.as_str(),
                 Err(p) => p,
@@ -717,8 +736,14 @@ impl Ctx<'_> {
             }
         }
         // Connections.
+        if !file.connections.is_empty() {
+            self.conn_files.push(idx);
+        }
+        let ends: usize = file.connections.iter().map(|c| c.paths.len()).sum();
+        self.flat.reserve_connections(file.connections.len(), ends);
+        // One buffer for the ends of every connection of the file, not a vector per connection.
+        let mut ports = Vec::new();
         for conn in &file.connections {
-            let mut ports = Vec::with_capacity(conn.paths.len());
             for p in &conn.paths {
                 ports.push(Self::resolve_port(
                     p,
@@ -728,9 +753,8 @@ impl Ctx<'_> {
                     &mut by_name,
                     file,
                 ));
-                self.conn_spans.push(p.span);
             }
-            self.flat.connect_refs(ports);
+            self.flat.connect_refs(ports.drain(..));
         }
         for e in &file.initial_equations {
             self.initial.push((prefix.to_string(), e.clone()));
