@@ -209,8 +209,8 @@ pub struct PortInfo {
 /// One component instance.
 #[derive(Clone, Debug)]
 pub struct InstanceInfo {
-    /// Full path.
-    pub path: String,
+    /// Full path (shared with the origins of the instance's equations).
+    pub path: Arc<str>,
     /// Type name (shared by the instances of a type).
     pub type_name: Arc<str>,
 }
@@ -806,8 +806,10 @@ impl Flattener {
                 in_stream: PortVars::filled(None, n),
             });
         }
+        // One copy of the path for the instance list and every equation's origin.
+        let shared: Arc<str> = Arc::from(path);
         self.model.instances.push(InstanceInfo {
-            path: path.to_string(),
+            path: shared.clone(),
             type_name: t2t_domain::intern(&decl.name),
         });
         let mut sink = InstanceSink {
@@ -815,7 +817,7 @@ impl Flattener {
             first_port,
             n_ports: decl.ports.len(),
         };
-        let mut b = Builder::new(&mut sink, path, decl, params, overrides);
+        let mut b = Builder::new_shared(&mut sink, &shared, decl, params, overrides);
         component.build(&mut b)
     }
 

@@ -70,13 +70,14 @@ use compile_codes as cc;
 #[derive(Debug, Default, Clone)]
 pub struct SpanIndex {
     /// Components and subsystem instances with their full paths, in instantiation order.
-    components: Vec<(String, ComponentSpans)>,
+    /// The path is the instance's own shared copy ([`crate::InstanceInfo::path`]) when it built.
+    components: Vec<(Arc<str>, ComponentSpans)>,
     /// Index in `components` by path, built on the first lookup: only diagnostics look
     /// components up, so a model that compiles never pays for hashing 1e5 paths.
-    by_path: OnceLock<FxHashMap<String, u32>>,
-    /// Spans of the parameter values given in the netlist, as (name id in `param_names`, span);
-    /// each component owns a range (see [`ComponentSpans::params`]).
-    params: Vec<(u32, Span)>,
+    by_path: OnceLock<FxHashMap<Arc<str>, u32>>,
+    /// Spans of the parameter values given in the netlist, with the parameter names by id in
+    /// `param_names`; each component owns a range (see [`ComponentSpans::params`]).
+    params: Vec<ParamSpan>,
     /// Parameter names by id: a model has few distinct ones, so the spans do not own a copy each.
     param_names: Vec<String>,
     param_ids: FxHashMap<String, u32>,
@@ -86,6 +87,36 @@ pub struct SpanIndex {
     ports: FxHashMap<String, Span>,
     model_params: FxHashMap<String, Span>,
     root: Option<Span>,
+}
+
+/// The span of a parameter value given in the netlist, in 16 bytes (a [`Span`] and a name id
+/// take 32; a large model gives a few per component).
+#[derive(Debug, Clone, Copy)]
+struct ParamSpan {
+    name: u32,
+    file: u32,
+    start: u32,
+    end: u32,
+}
+
+impl ParamSpan {
+    /// `None` for a span beyond 4 GiB of text (then the component's span is used).
+    fn new(name: u32, span: Span) -> Option<Self> {
+        Some(Self {
+            name,
+            file: span.file.0,
+            start: u32::try_from(span.start).ok()?,
+            end: u32::try_from(span.end).ok()?,
+        })
+    }
+
+    fn span(&self) -> Span {
+        Span {
+            file: nl::FileId(self.file),
+            start: self.start as usize,
+            end: self.end as usize,
+        }
+    }
 }
 
 /// What the [`SpanIndex`] knows about one component.
@@ -120,8 +151,8 @@ impl SpanIndex {
                 self.params[c.params.0 as usize..c.params.1 as usize]
                     .iter()
                     .rev()
-                    .find(|(id, _)| self.param_names[*id as usize] == *n)
-                    .map_or(c.span, |x| x.1)
+                    .find(|p| self.param_names[p.name as usize] == *n)
+                    .map_or(c.span, ParamSpan::span)
             }),
             Anchor::Port(p) => self.ports.get(p).copied().or_else(|| {
                 let comp = p.rsplit_once('.').map_or(p.as_str(), |x| x.0);
@@ -149,13 +180,16 @@ impl SpanIndex {
                 id
             }
         };
-        self.params.push((id, span));
+        let Some(p) = ParamSpan::new(id, span) else {
+            return;
+        };
+        self.params.push(p);
     }
 
     /// Records a component whose parameter spans are `params[first_param..]`.
     fn add_component(
         &mut self,
-        path: String,
+        path: Arc<str>,
         span: Span,
         first_param: usize,
         equations: Option<u32>,
@@ -660,11 +694,11 @@ impl Ctx<'_> {
                     let ports = self.file(*sub, &format!("{path}."), &sub_over);
                     exposed.insert(c.name.value.as_str(), ports);
                     self.index
-                        .add_component(path, c.name.span, first_param, None);
+                        .add_component(path.into(), c.name.span, first_param, None);
                 }
                 Some(nl::ComponentKind::File { file: None, .. }) | None => {
                     self.index
-                        .add_component(path, c.name.span, first_param, None);
+                        .add_component(path.into(), c.name.span, first_param, None);
                 }
                 Some(nl::ComponentKind::Type(t)) => {
                     self.info
@@ -704,11 +738,17 @@ impl Ctx<'_> {
                             .with_hint(hint),
                         );
                         self.index
-                            .add_component(path, c.name.span, first_param, None);
+                            .add_component(path.into(), c.name.span, first_param, None);
                         continue;
                     };
                     let first_port = self.flat.model().ports.len() as u32;
+                    let n_instances = self.flat.model().instances.len();
                     let ok = self.instance(c, ut, &path, comp.as_ref(), &env);
+                    // The instance's copy of its path, if the flattener made one.
+                    let shared = match self.flat.model().instances.get(n_instances) {
+                        Some(i) => i.path.clone(),
+                        None => Arc::from(path),
+                    };
                     // Remember equation spans of user types for later structural diagnostics.
                     let equations = match (ok, ut) {
                         (true, Some(ut)) => Some(eqs.unwrap_or_else(|| {
@@ -728,7 +768,7 @@ impl Ctx<'_> {
                         _ => None,
                     };
                     self.index
-                        .add_component(path, c.name.span, first_param, equations);
+                        .add_component(shared, c.name.span, first_param, equations);
                     if ok {
                         built[ci] = Some((first_port, comp));
                     }

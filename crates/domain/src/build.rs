@@ -447,6 +447,29 @@ impl<'a> Builder<'a> {
         params: &'a [ParamValue],
         overrides: &'a VarOverrides,
     ) -> Self {
+        Self::with_path(sink, path, Arc::from(path), decl, params, overrides)
+    }
+
+    /// [`Builder::new`] with the path given as the shared text the equations' origins hold
+    /// ([`EqOrigin::component`]): a sink that keeps the instance path itself shares one copy.
+    pub fn new_shared(
+        sink: &'a mut dyn Sink,
+        path: &'a Arc<str>,
+        decl: &'a ComponentDecl,
+        params: &'a [ParamValue],
+        overrides: &'a VarOverrides,
+    ) -> Self {
+        Self::with_path(sink, path, path.clone(), decl, params, overrides)
+    }
+
+    fn with_path(
+        sink: &'a mut dyn Sink,
+        path: &'a str,
+        path_arc: Arc<str>,
+        decl: &'a ComponentDecl,
+        params: &'a [ParamValue],
+        overrides: &'a VarOverrides,
+    ) -> Self {
         Self {
             sink,
             path,
@@ -459,7 +482,7 @@ impl<'a> Builder<'a> {
                 .flatten()
                 .unwrap_or_default(),
             functions: Vec::new(),
-            path_arc: Arc::from(path),
+            path_arc,
             templates: None,
             templates_off: false,
             signature: None,
