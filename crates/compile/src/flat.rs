@@ -600,6 +600,19 @@ pub struct Flattener {
     port_attrs: Vec<Option<Vec<Arc<VarAttrs>>>>,
     /// The attributes of parameters, by unit (a parameter has a unit and nothing else).
     param_attrs: FxHashMap<String, Arc<VarAttrs>>,
+    /// The shared texts given last for a type name and a medium name: consecutive instances and
+    /// ports nearly always repeat them, and a comparison with the last is cheaper than the
+    /// interning table's hash and lookup.
+    last_type: Option<Arc<str>>,
+    last_medium: Option<Arc<str>>,
+}
+
+/// `intern(s)`, answered by `last` when it holds the same text (then `last` is kept).
+fn intern_after(last: &mut Option<Arc<str>>, s: &str) -> Arc<str> {
+    match last {
+        Some(a) if **a == *s => a.clone(),
+        _ => last.insert(t2t_domain::intern(s)).clone(),
+    }
 }
 
 /// The [`Sink`] of one instance being built: the flat model plus where the instance's ports
@@ -770,11 +783,11 @@ impl Flattener {
         for p in &decl.ports {
             let medium = match &p.medium {
                 MediumSpec::None => None,
-                MediumSpec::Fixed(m) => Some(t2t_domain::intern(m)),
+                MediumSpec::Fixed(m) => Some(intern_after(&mut self.last_medium, m)),
                 MediumSpec::Param(name) => {
                     let i = decl.params.iter().position(|d| &d.name == name);
                     match i.and_then(|i| params.get(i)) {
-                        Some(ParamValue::Text(t)) => Some(t2t_domain::intern(t)),
+                        Some(ParamValue::Text(t)) => Some(intern_after(&mut self.last_medium, t)),
                         _ => None,
                     }
                 }
@@ -810,7 +823,7 @@ impl Flattener {
         let shared: Arc<str> = Arc::from(path);
         self.model.instances.push(InstanceInfo {
             path: shared.clone(),
-            type_name: t2t_domain::intern(&decl.name),
+            type_name: intern_after(&mut self.last_type, &decl.name),
         });
         let mut sink = InstanceSink {
             model: &mut self.model,
@@ -961,6 +974,19 @@ impl Sink for FlatModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn interning_after_the_last_text_shares_it_and_follows_changes() {
+        let mut last = None;
+        let a = intern_after(&mut last, "Air");
+        let b = intern_after(&mut last, &String::from("Air"));
+        assert!(Arc::ptr_eq(&a, &b));
+        assert!(Arc::ptr_eq(&a, &t2t_domain::intern("Air")));
+        let c = intern_after(&mut last, "Water");
+        assert_eq!(&*c, "Water");
+        assert_eq!(last.as_deref(), Some("Water"));
+        assert_eq!(&*intern_after(&mut last, "Air"), "Air");
+    }
 
     #[test]
     fn every_domain_fits_in_place_and_port_vars_read_as_slices() {
