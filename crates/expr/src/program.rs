@@ -141,6 +141,17 @@ impl Instr {
     }
 }
 
+/// In [`Program::outputs`]: the output is the negation of the register in the other bits. A
+/// Jacobian entry that is `-(partial)` (a row `-x` or `c - x`, with nothing else reading the
+/// row) then takes no `Neg` instruction: writing `-r` gives the same bits.
+const NEG_OUT: u32 = 1 << 31;
+
+/// The register an output reads (without its [`NEG_OUT`] flag).
+#[inline]
+fn out_reg(o: u32) -> u32 {
+    o & !NEG_OUT
+}
+
 /// A compiled, allocation-free evaluator of several expressions at once.
 #[derive(Clone)]
 pub struct Program {
@@ -148,6 +159,8 @@ pub struct Program {
     /// The third operands of [`Op::Rel`], [`Op::Select`] and [`Op::Call`] instructions, one per
     /// such instruction, in program order.
     extra: Vec<u32>,
+    /// The register of each output, with [`NEG_OUT`] set when it is written negated (only in
+    /// Jacobian programs).
     outputs: Vec<u32>,
     call_args: Vec<u32>,
     funcs: Vec<Arc<dyn ExternalFunction>>,
@@ -460,7 +473,8 @@ impl Program {
             regs[i] = v;
         }
         for (o, &r) in out.iter_mut().zip(&self.outputs) {
-            *o = regs[r as usize];
+            let v = regs[out_reg(r) as usize];
+            *o = if r & NEG_OUT != 0 { -v } else { v };
         }
     }
 }

@@ -16,7 +16,7 @@
 
 use std::sync::Arc;
 
-use super::{Instr, Op, Program, Slot};
+use super::{out_reg, Instr, Op, Program, Slot, NEG_OUT};
 use crate::arena::{Binary, RelOp, Unary};
 use crate::external::ExternalFunction;
 
@@ -101,7 +101,7 @@ impl Emitter {
                 }
             }
             for &o in &outputs {
-                mark(o);
+                mark(out_reg(o));
             }
         }
         // Values read by read values are read (operands have smaller indices).
@@ -208,7 +208,7 @@ impl Emitter {
             }
         }
         for o in &mut outputs {
-            *o = r(*o);
+            *o = r(out_reg(*o)) | (*o & NEG_OUT);
         }
         self.instrs.drain(k..n_orig);
         self.instrs.shrink_to_fit();
@@ -249,6 +249,19 @@ impl Bits {
 const LIVE: u32 = 1;
 /// A mark of [`Program::row_marks`]: an output reads the instruction's gradient.
 const GRAD: u32 = 2;
+
+/// A `last_use` of [`Program::jacobian_rows_compacting`]: the register is an output that no
+/// instruction reads, so its partials are read by the outputs only and a negated one can be a
+/// negated output ([`NEG_OUT`]) instead of a `Neg` instruction.
+const OUT_ONLY: u32 = u32::MAX - 1;
+
+/// A partial `-r` written as `r | NEG_OUT` (never [`ONE`]: registers stay below `2^31 - 1`),
+/// made only for the gradients of [`OUT_ONLY`] registers.
+#[inline]
+fn negated(v: u32) -> u32 {
+    debug_assert!(v & NEG_OUT == 0);
+    v | NEG_OUT
+}
 
 /// Where [`renumbered`] writes what an instruction carries besides itself.
 struct Compacted<'a> {
@@ -544,7 +557,7 @@ impl Program {
         let n = self.instrs.len();
         let mut marks = vec![0u32; n];
         for &o in rows {
-            marks[o as usize] = LIVE | GRAD;
+            marks[out_reg(o) as usize] = LIVE | GRAD;
         }
         let mut x = self.extra.len();
         for i in (0..n).rev() {
@@ -704,17 +717,28 @@ impl Program {
             instrs.push(ins);
             map[i] = me;
         }
-        let rows: Vec<u32> = rows.iter().map(|&o| map[o as usize]).collect();
-        // For each instruction the last one reading it (`u32::MAX` for outputs, 0 for registers
-        // nothing reads), in the buffer of the marks (a word per instruction of the whole
-        // program, so no fresh memory).
+        // The rows' registers in the new program (with the flag of a negated output).
+        let rows: Vec<u32> = rows
+            .iter()
+            .map(|&o| map[out_reg(o) as usize] | (o & NEG_OUT))
+            .collect();
+        // For each instruction the last one reading it (`u32::MAX` for outputs others read,
+        // `OUT_ONLY` for outputs nothing reads, 0 for other registers nothing reads), in the
+        // buffer of the marks (a word per instruction of the whole program, so no fresh memory).
         let mut last_use = map;
         last_use.clear();
         last_use.resize(n, 0);
         last_uses(&instrs, &extra, &call_args, &mut last_use);
         for &o in &rows {
-            last_use[o as usize] = u32::MAX;
+            let r = out_reg(o) as usize;
+            // (Instruction 0 reads nothing: 0 is "unread".)
+            last_use[r] = if last_use[r] == 0 || last_use[r] == OUT_ONLY {
+                OUT_ONLY
+            } else {
+                u32::MAX
+            };
         }
+
         let n_orig_extra = extra.len();
         let mut em = Emitter {
             instrs,
@@ -757,6 +781,8 @@ impl Program {
                 continue;
             }
             let me = i as u32;
+            // Its negated partials need no instruction (`ONE`'s is the constant -1 as elsewhere).
+            let out_only = last_use[i] == OUT_ONLY;
             let start_of_this = ent.len() as u32;
             let Instr { op, a, b } = instr;
             match op {
@@ -773,6 +799,7 @@ impl Program {
                     for k in lo..hi {
                         let (key, da) = ent[k];
                         let dn = match u {
+                            Unary::Neg if out_only && da != ONE => Some(negated(da)),
                             Unary::Neg => Some(em.neg(da)),
                             Unary::Exp => Some(em.scale(me, da)),
                             Unary::Log => Some(em.divide(da, a)),
@@ -864,6 +891,7 @@ impl Program {
                             for j in ib..eb {
                                 let (k, db) = ent[j];
                                 let dn = match bop {
+                                    Binary::Sub if out_only && db != ONE => negated(db),
                                     Binary::Sub => em.neg(db),
                                     Binary::Mul => em.scale(a, db),
                                     _ => {
@@ -884,7 +912,10 @@ impl Program {
                         let (k, da, db) = merge_step(&ent, &mut ia, ea, &mut ib, eb);
                         let dn = match bop {
                             Binary::Add => em.add(da, db),
-                            Binary::Sub => em.sub(da, db),
+                            Binary::Sub => match (da, db) {
+                                (None, Some(v)) if out_only && v != ONE => Some(negated(v)),
+                                _ => em.sub(da, db),
+                            },
                             Binary::Mul => {
                                 let t1 = da.map(|v| em.scale(b, v));
                                 let t2 = db.map(|v| em.scale(a, v));
@@ -1048,7 +1079,7 @@ impl Program {
         let total: usize = rows
             .iter()
             .map(|&r| {
-                let (lo, hi) = range(&span, r);
+                let (lo, hi) = range(&span, out_reg(r));
                 hi - lo
             })
             .sum();
@@ -1057,13 +1088,23 @@ impl Program {
         outputs.clear();
         outputs.reserve(total);
         for (row, &r) in rows.iter().enumerate() {
-            let (lo, hi) = range(&span, r);
+            let (lo, hi) = range(&span, out_reg(r));
             for &(k, v) in &ent[lo..hi] {
                 entries.push((row as u32, k));
-                let v = em.reg(v);
+                // A flagged partial already carries the flag of its output; the row of a
+                // program that negates it (not one `Program::compile` made) flips it.
+                let v = match (r & NEG_OUT != 0, v == ONE) {
+                    (false, _) => em.reg(v),
+                    (true, true) => em.constant(-1.0),
+                    (true, false) => v ^ NEG_OUT,
+                };
                 outputs.push(v);
             }
         }
+        assert!(
+            em.instrs.len() < (NEG_OUT - 1) as usize,
+            "a Jacobian program has fewer than 2^31 - 1 instructions"
+        );
         drop(ent);
         drop(span);
         drop(alive);
@@ -1133,7 +1174,7 @@ impl Program {
         self.extra.shrink_to_fit();
         self.call_args = call_args;
         for o in &mut self.outputs {
-            *o = new_of[*o as usize];
+            *o = new_of[out_reg(*o) as usize] | (*o & NEG_OUT);
         }
         // Functions stay as they are: indices in `extra` keep pointing at them.
         self.max_args = max_args;
@@ -1145,7 +1186,7 @@ impl Program {
     fn live_marks(&self, outputs: &[u32]) -> Vec<u32> {
         let mut live = vec![u32::MAX; self.instrs.len()];
         for &o in outputs {
-            live[o as usize] = 0;
+            live[out_reg(o) as usize] = 0;
         }
         // Backwards, with the extra words read from the end.
         let mut x = self.extra.len();
@@ -1477,6 +1518,71 @@ mod tests {
                 assert_eq!(got, want, "row {row} of {rows:?}");
             }
         }
+    }
+
+    /// The partials of a row `-u` or `c - u` that nothing else reads are negated outputs, not
+    /// `Neg` instructions (the same bits); a row that another row reads keeps its `Neg`s, and
+    /// the Jacobian of a program with negated outputs negates their partials.
+    #[test]
+    fn negated_rows_are_negated_outputs() {
+        let mut ar = Arena::new();
+        let x = ar.sym(SymId(0));
+        let y = ar.sym(SymId(1));
+        let p = ar.sym(SymId(2));
+        let xy = ar.mul(x, y);
+        let n = ar.unary(Unary::Neg, xy);
+        let e = ar.unary(Unary::Exp, x);
+        let pe = ar.mul(p, e);
+        let d = ar.sub(pe, xy);
+        let nx = ar.mul(n, x);
+        let slot = |s: SymId| {
+            Some(Slot {
+                bank: 0,
+                index: s.0,
+            })
+        };
+        let rel = RelationTable::collect(&ar, &[n, d, nx]);
+        let mut key = |s: Slot| (s.index < 2).then_some(s.index);
+        let count_negs = |p: &Program| {
+            p.instrs
+                .iter()
+                .filter(|i| matches!(i.op, Op::Unary(Unary::Neg)))
+                .count()
+        };
+        let bank = [0.7, -1.3, 2.5];
+        let banks: [&[f64]; 1] = [&bank];
+        let ctx = EvalContext {
+            banks: &banks,
+            time: 0.0,
+            relations: None,
+        };
+        let eval = |p: &Program| {
+            let mut out = vec![0.0; p.n_outputs()];
+            p.eval(&mut p.workspace(), &ctx, &mut out);
+            out
+        };
+        let (xv, yv, pv) = (bank[0], bank[1], bank[2]);
+        // Rows nothing else reads: no `Neg` at all.
+        let prog = Program::compile(&ar, &[n, d], &mut { slot }, &rel).unwrap();
+        let jac = prog.jacobian(&mut key);
+        assert_eq!(jac.entries, [(0, 0), (0, 1), (1, 0), (1, 1)]);
+        assert_eq!(count_negs(&jac.program), 0);
+        let want = [-yv, -xv, xv.exp() * pv - yv, -xv];
+        let got = eval(&jac.program);
+        for (g, w) in got.iter().zip(&want) {
+            assert_eq!(g.to_bits(), w.to_bits());
+        }
+        // The second derivatives through the negated outputs: d(-y)/dy, d(-x)/dx.
+        let jac2 = jac.program.jacobian(&mut key);
+        assert_eq!(jac2.entries, [(0, 1), (1, 0), (2, 0), (2, 1), (3, 0)]);
+        assert_eq!(eval(&jac2.program), [-1.0, -1.0, xv.exp() * pv, -1.0, -1.0]);
+        // `n` is read by the third row: its partials are instructions.
+        let prog = Program::compile(&ar, &[n, d, nx], &mut { slot }, &rel).unwrap();
+        let jac = prog.jacobian(&mut key);
+        assert!(count_negs(&jac.program) >= 2);
+        let got = eval(&jac.program);
+        assert_eq!(got[..2], [-yv, -xv]);
+        assert_no_dead_code(&jac.program);
     }
 
     #[test]
