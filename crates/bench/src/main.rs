@@ -41,6 +41,8 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
+    // As the `t2t` command line does: what the compile benchmark measures is what users run.
+    t2t::tune_allocator();
     let result = match cli.command {
         Command::Solver(args) => solver::run(&args),
         Command::Compile(args) => compile::run(&args),

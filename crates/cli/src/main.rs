@@ -36,6 +36,8 @@ fn install_ctrlc() {
 fn main() -> ExitCode {
     // Usage errors exit here with clap's code 2 (help and version with 0).
     let cli = Cli::parse();
+    // Large models compile faster when freed memory is reused (see the function).
+    engine::tune_allocator();
     if matches!(cli.command, Command::Run(_)) {
         install_ctrlc();
     }

@@ -123,6 +123,39 @@ pub fn load_string(name: &str, text: String) -> Result<Model, Failure> {
     finish_load(net, diags)
 }
 
+/// Tunes the C allocator of this process for compiling large models; says whether it did.
+///
+/// A compile builds and drops large tables stage after stage. By default glibc's malloc gives
+/// each block above an adaptive threshold (at most 32 MiB) a memory mapping of its own, unmapped
+/// when freed, and returns the heap's free top to the system: the next stage's tables then touch
+/// fresh pages, and each first touch of a 4 KiB page is a page fault (about 3.5 us on the
+/// virtual machines of `docs/performance.md`, a third of a large compile). With this, blocks up
+/// to 64 MiB come from the heap and the freed heap stays mapped, so later stages reuse pages
+/// already touched (the gas chain of 1e5 plenums: 16 % fewer page faults, 60 MiB more peak).
+/// The cost is memory the process keeps after a peak, which its later allocations reuse.
+/// Larger blocks (the biggest tables of a 1e5-node model) keep their own mappings: in the heap
+/// they would raise the peak by their size.
+///
+/// Process-wide, so a library never does it on its own: a program calls it once at its start
+/// (the `t2t` command line and `t2t-bench` do). Elsewhere than Linux with glibc it does nothing
+/// and returns `false`.
+pub fn tune_allocator() -> bool {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    #[allow(unsafe_code)]
+    {
+        // SAFETY: `mallopt` only sets malloc parameters (under malloc's own locks); it reads
+        // and writes no memory of ours.
+        unsafe {
+            libc::mallopt(libc::M_MMAP_THRESHOLD, 64 << 20) == 1
+                && libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX) == 1
+        }
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    {
+        false
+    }
+}
+
 /// Options of [`compile`].
 #[derive(Debug, Clone, Default)]
 pub struct CompileOptions {
@@ -930,4 +963,20 @@ fn describe_solver_error(m: &CompiledModel, e: &t2t_solve::SolverError) -> Strin
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    /// glibc accepts both settings (a release that bounds them differently would make the
+    /// command line silently slower on large models; this says so instead).
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    #[test]
+    fn glibc_accepts_the_allocator_tuning() {
+        assert!(super::tune_allocator());
+        // Allocating and freeing a block above and below the threshold still works.
+        for size in [1 << 20, 80 << 20] {
+            let v = vec![1u8; size];
+            assert_eq!(v.iter().map(|&b| usize::from(b)).sum::<usize>(), size);
+        }
+    }
 }
