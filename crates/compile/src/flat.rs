@@ -605,6 +605,50 @@ pub struct Flattener {
     /// interning table's hash and lookup.
     last_type: Option<Arc<str>>,
     last_medium: Option<Arc<str>>,
+    /// Component variables' attributes by the address and length of the variable's local name
+    /// (see [`VarAttrsCache`]).
+    var_attrs: VarAttrsCache,
+}
+
+/// The attributes last given to a component variable of each local name, so that the next
+/// instance's variable of that name shares them when they are equal (a temperature starting at
+/// the same value in every instance): one allocation of about 128 bytes per variable saved.
+/// The name only says where to look: attributes are shared only when equal bit for bit, so a
+/// name at a reused address is harmless.
+#[derive(Debug, Default)]
+struct VarAttrsCache(FxHashMap<(usize, usize), Arc<VarAttrs>>);
+
+impl VarAttrsCache {
+    /// Shared attributes equal to `attrs`, for a variable named `name`.
+    fn share(&mut self, name: &str, attrs: VarAttrs) -> Arc<VarAttrs> {
+        let key = (name.as_ptr() as usize, name.len());
+        if let Some(a) = self.0.get(&key) {
+            if same_attrs(a, &attrs) {
+                return a.clone();
+            }
+        }
+        // Names at ever new addresses (formatted per instance) would grow the map without end.
+        if self.0.len() >= 4096 {
+            self.0.clear();
+        }
+        let a = Arc::new(attrs);
+        self.0.insert(key, a.clone());
+        a
+    }
+}
+
+/// Whether `a` and `b` are the same attributes, numbers compared bit for bit (`0.0` and `-0.0`
+/// print differently; a NaN equals itself).
+fn same_attrs(a: &VarAttrs, b: &VarAttrs) -> bool {
+    let bits = |x: Option<f64>| x.map(f64::to_bits);
+    a.unit == b.unit
+        && bits(a.start) == bits(b.start)
+        && a.fixed == b.fixed
+        && bits(a.nominal) == bits(b.nominal)
+        && bits(a.min) == bits(b.min)
+        && bits(a.max) == bits(b.max)
+        && a.state_select == b.state_select
+        && a.doc == b.doc
 }
 
 /// `intern(s)`, answered by `last` when it holds the same text (then `last` is kept).
@@ -624,6 +668,7 @@ struct InstanceSink<'m> {
     first_port: usize,
     /// Number of ports of the instance.
     n_ports: usize,
+    var_attrs: &'m mut VarAttrsCache,
 }
 
 impl InstanceSink<'_> {
@@ -644,8 +689,9 @@ impl Sink for InstanceSink<'_> {
         self.model.new_variable(path, attrs)
     }
     fn new_variable_at(&mut self, instance: &str, name: &str, attrs: VarAttrs) -> SymId {
+        let attrs = self.var_attrs.share(name, attrs);
         self.model
-            .add_sym_parts(&[instance, ".", name], Role::Variable, Arc::new(attrs))
+            .add_sym_parts(&[instance, ".", name], Role::Variable, attrs)
     }
     fn port_variable(&mut self, port_path: &str, var: &str) -> Result<SymId, String> {
         self.model.port_variable(port_path, var)
@@ -829,6 +875,7 @@ impl Flattener {
             model: &mut self.model,
             first_port,
             n_ports: decl.ports.len(),
+            var_attrs: &mut self.var_attrs,
         };
         let mut b = Builder::new_shared(&mut sink, &shared, decl, params, overrides);
         component.build(&mut b)
@@ -974,6 +1021,38 @@ impl Sink for FlatModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn variables_share_attributes_only_when_equal_bit_for_bit() {
+        let mut c = VarAttrsCache::default();
+        let t = VarAttrs::new("K")
+            .start(300.0)
+            .nominal(300.0)
+            .doc("temperature");
+        let a = c.share("T", t.clone());
+        let b = c.share("T", t.clone());
+        assert!(Arc::ptr_eq(&a, &b));
+        // Another start, sign of zero, NaN, fixed flag or doc: new attributes.
+        for other in [
+            t.clone().start(301.0),
+            VarAttrs::new("K").start(0.0),
+            VarAttrs::new("K").start(-0.0),
+            t.clone().fixed_start(300.0),
+            t.clone().doc("other"),
+        ] {
+            let d = c.share("T", other.clone());
+            assert!(!Arc::ptr_eq(&a, &d));
+            assert_eq!(*d, other);
+            assert!(same_attrs(&d, &other));
+        }
+        let n = VarAttrs::new("1").start(f64::NAN);
+        let x = c.share("x", n.clone());
+        assert!(Arc::ptr_eq(&x, &c.share("x", n)));
+        assert!(!same_attrs(
+            &VarAttrs::new("K").start(0.0),
+            &VarAttrs::new("K").start(-0.0)
+        ));
+    }
 
     #[test]
     fn interning_after_the_last_text_shares_it_and_follows_changes() {
