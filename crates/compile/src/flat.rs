@@ -242,8 +242,11 @@ pub struct FlatModel {
     /// Keyed by the address of the unit's text (units are interned, so this is nearly always
     /// one entry per unit and nominal) with the unit kept alive next to the attributes, so that
     /// its address cannot be reused: no string hashed or compared, no reference count touched
-    /// on a hit.
-    der_attrs: FxHashMap<(usize, Option<u64>), DerAttrs>,
+    /// on a hit. A fixed table of [`DER_ATTRS_SLOTS`] entries, each key in the slot of its hash
+    /// (a newer key replaces an older one): states whose nominal value is their own (a pressure
+    /// nominal at its instance's start value) would otherwise fill a map of one entry per state
+    /// that no other state ever hits.
+    der_attrs: Vec<Option<DerAttrsEntry>>,
     /// The unit of a derivative (`unit/s`, interned) by the address of the unit's text, kept
     /// alive like the keys of `der_attrs`: a state whose nominal value is its own (a pressure
     /// starting at its instance's start value) makes new attributes without formatting a unit.
@@ -482,9 +485,16 @@ impl FlatModel {
         let base = &self.syms[s.0 as usize].attrs;
         let unit_at = base.unit.as_ptr() as usize;
         let key = (unit_at, base.nominal.map(f64::to_bits));
-        let attrs = match self.der_attrs.get(&key) {
-            Some((_, a)) => a.clone(),
-            None => {
+        if self.der_attrs.is_empty() {
+            self.der_attrs.resize(DER_ATTRS_SLOTS, None);
+        }
+        let slot = {
+            use std::hash::BuildHasher;
+            (rustc_hash::FxBuildHasher.hash_one(key) >> 32) as usize % DER_ATTRS_SLOTS
+        };
+        let attrs = match &self.der_attrs[slot] {
+            Some((k, (_, a))) if *k == key => a.clone(),
+            _ => {
                 let unit = base.unit.clone();
                 let nominal = base.nominal;
                 let der_unit = match self.der_units.get(&unit_at) {
@@ -499,7 +509,7 @@ impl FlatModel {
                 attrs.unit = der_unit;
                 attrs.nominal = nominal;
                 let a = Arc::new(attrs);
-                self.der_attrs.insert(key, (unit, a.clone()));
+                self.der_attrs[slot] = Some((key, (unit, a.clone())));
                 a
             }
         };
@@ -590,6 +600,13 @@ impl FlatModel {
 /// The attributes of derivative symbols for one unit and nominal value, with the unit they were
 /// made for (see `FlatModel::der_attrs`).
 type DerAttrs = (Arc<str>, Arc<VarAttrs>);
+
+/// An entry of `FlatModel::der_attrs`: (address of the unit's text, nominal bits) and the
+/// attributes.
+type DerAttrsEntry = ((usize, Option<u64>), DerAttrs);
+
+/// Entries of `FlatModel::der_attrs`.
+const DER_ATTRS_SLOTS: usize = 256;
 
 /// Builds a [`FlatModel`] from instances and connections.
 #[derive(Debug, Default)]
@@ -1021,6 +1038,29 @@ impl Sink for FlatModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn derivatives_share_attributes_by_unit_and_nominal() {
+        let mut m = FlatModel::default();
+        let attrs = |unit: &str, nominal: f64| VarAttrs::new(unit).nominal(nominal);
+        // More distinct nominals than the table has slots, then the first ones again.
+        let n = DER_ATTRS_SLOTS + 10;
+        let syms: Vec<SymId> = (0..2 * n)
+            .map(|i| m.add_sym(format!("x{i}"), Role::Variable, attrs("Pa", (i % n) as f64)))
+            .collect();
+        let ders: Vec<SymId> = syms.iter().map(|&s| m.der_sym(s)).collect();
+        for (i, &d) in ders.iter().enumerate() {
+            let a = &m.sym(d).attrs;
+            assert_eq!(&*a.unit, "Pa/s");
+            assert_eq!(a.nominal, Some((i % n) as f64));
+            assert_eq!(m.name(d), format!("der(x{i})"));
+        }
+        let t1 = m.add_sym("t1", Role::Variable, attrs("K", 300.0));
+        let t2 = m.add_sym("t2", Role::Variable, attrs("K", 300.0));
+        let (d1, d2) = (m.der_sym(t1), m.der_sym(t2));
+        assert!(Arc::ptr_eq(&m.sym(d1).attrs, &m.sym(d2).attrs));
+        assert_eq!(m.der_sym(t1), d1);
+    }
 
     #[test]
     fn variables_share_attributes_only_when_equal_bit_for_bit() {
