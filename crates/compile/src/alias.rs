@@ -14,6 +14,8 @@
 
 use std::sync::Arc;
 
+use rustc_hash::FxHashMap;
+
 use t2t_expr::{ExprId, Node, SymId};
 
 use crate::error::{CompileError, EqRef};
@@ -161,6 +163,47 @@ fn prefer(m: &FlatModel, port_or_stream: &[bool], a: usize, b: usize) -> bool {
         return la < lb;
     }
     a < b
+}
+
+/// The constants bound to union-find roots in a round: a bit per symbol and the expressions
+/// in a map. Few symbols are bound to constants, and a dense table of expressions would cost
+/// 8 bytes per symbol of the model, written in full every round.
+#[derive(Default)]
+struct Bound {
+    bits: Vec<u64>,
+    vals: FxHashMap<u32, ExprId>,
+}
+
+impl Bound {
+    fn has(&self, i: usize) -> bool {
+        self.bits
+            .get(i / 64)
+            .is_some_and(|w| w >> (i % 64) & 1 != 0)
+    }
+
+    fn get(&self, i: usize) -> Option<ExprId> {
+        if self.has(i) {
+            self.vals.get(&(i as u32)).copied()
+        } else {
+            None
+        }
+    }
+
+    fn set(&mut self, i: usize, e: ExprId) {
+        if self.bits.len() <= i / 64 {
+            self.bits.resize(i / 64 + 1, 0);
+        }
+        self.bits[i / 64] |= 1 << (i % 64);
+        self.vals.insert(i as u32, e);
+    }
+
+    fn take(&mut self, i: usize) -> Option<ExprId> {
+        if !self.has(i) {
+            return None;
+        }
+        self.bits[i / 64] &= !(1 << (i % 64));
+        self.vals.remove(&(i as u32))
+    }
 }
 
 enum Pattern {
@@ -368,7 +411,7 @@ fn round(
     }
     let n = m.syms.len();
     let mut uf = SignedUnionFind::new(n);
-    let mut bound: Vec<Option<ExprId>> = vec![None; n];
+    let mut bound = Bound::default();
     let mut has_der: Vec<bool> = m.syms.iter().map(|s| s.der.is_some()).collect();
     let mut removed = vec![false; residuals.len()];
     let mut used = vec![false; connection_aliases.len()];
@@ -402,10 +445,10 @@ fn round(
             Some(Pattern::Pair(a, s, b)) => {
                 let (ra, sa) = uf.find(a.0 as usize);
                 let (rb, sb) = uf.find(b.0 as usize);
-                if ra == rb || (bound[ra].is_some() && bound[rb].is_some()) {
+                if ra == rb || (bound.has(ra) && bound.has(rb)) {
                     continue;
                 }
-                if (bound[ra].is_some() && has_der[rb]) || (bound[rb].is_some() && has_der[ra]) {
+                if (bound.has(ra) && has_der[rb]) || (bound.has(rb) && has_der[ra]) {
                     continue;
                 }
                 // ra = sa * s * sb * rb
@@ -417,10 +460,11 @@ fn round(
                 };
                 uf.link(child, parent, rel);
                 children.push(child as u32);
-                let b_child = bound[child].take();
+                let b_child = bound.take(child);
                 if let Some(c) = b_child {
                     // child = c and child = rel * parent -> parent = rel * c
-                    bound[parent] = Some(if rel > 0.0 { c } else { m.arena.neg(c) });
+                    let c = if rel > 0.0 { c } else { m.arena.neg(c) };
+                    bound.set(parent, c);
                     ever_bound.push(parent);
                 }
                 has_der[parent] |= has_der[child];
@@ -429,10 +473,11 @@ fn round(
             }
             Some(Pattern::Const(a, c)) => {
                 let (ra, sa) = uf.find(a.0 as usize);
-                if bound[ra].is_some() || has_der[ra] {
+                if bound.has(ra) || has_der[ra] {
                     continue;
                 }
-                bound[ra] = Some(if sa > 0.0 { c } else { m.arena.neg(c) });
+                let c = if sa > 0.0 { c } else { m.arena.neg(c) };
+                bound.set(ra, c);
                 ever_bound.push(ra);
                 n_constants += 1;
                 consume(&mut removed, &mut used);
@@ -454,7 +499,6 @@ fn round(
         if let Some(da) = m.syms[a].der {
             let dr = m.der_sym(SymId(r as u32));
             uf.grow(m.syms.len());
-            bound.resize(m.syms.len(), None);
             let (rda, sda) = uf.find(da.0 as usize);
             let (rdr, sdr) = uf.find(dr.0 as usize);
             if rda != rdr {
@@ -469,7 +513,6 @@ fn round(
     // Merge attributes into representatives and check fixed starts.
     let total = m.syms.len();
     uf.grow(total);
-    bound.resize(total, None);
     // Ascending order without sorting millions of indices: every symbol becomes a non-root at
     // most once, so the children are distinct and a bitset holds them.
     let mut child_set = Bits::new(total);
@@ -545,14 +588,14 @@ fn round(
     // Replacement expressions: the non-roots and the roots still bound, in ascending order.
     let mut targets = child_set;
     for r in ever_bound {
-        if bound[r].is_some() {
+        if bound.has(r) {
             targets.set(r);
         }
     }
     let mut bindings = Vec::new();
     for a in targets.ones() {
         let (r, s) = uf.find(a);
-        let target = match bound[r] {
+        let target = match bound.get(r) {
             Some(c) => Some(if s > 0.0 { c } else { m.arena.neg(c) }),
             None if r != a => {
                 let e = m.arena.sym(SymId(r as u32));
@@ -756,6 +799,21 @@ mod tests {
     fn var(m: &mut FlatModel, name: &str) -> ExprId {
         let s = m.add_sym(name, Role::Variable, VarAttrs::new(""));
         m.arena.sym(s)
+    }
+
+    #[test]
+    fn bound_sets_takes_and_grows() {
+        let mut a = t2t_expr::Arena::new();
+        let (x, y) = (a.constant(1.0), a.constant(2.0));
+        let mut b = Bound::default();
+        assert!(!b.has(5) && b.get(5).is_none() && b.take(5).is_none());
+        b.set(5, x);
+        b.set(300, y);
+        b.set(5, y);
+        assert_eq!((b.get(5), b.get(300), b.get(6)), (Some(y), Some(y), None));
+        assert_eq!(b.take(5), Some(y));
+        assert!(!b.has(5) && b.take(5).is_none());
+        assert!(b.has(300));
     }
 
     #[test]

@@ -33,6 +33,24 @@ use std::time::Instant;
 
 use t2t_expr::SymId;
 
+/// A set of symbol indices below a fixed bound, a bit each.
+struct SymBits(Vec<u64>);
+
+impl SymBits {
+    fn new(n: usize) -> Self {
+        SymBits(vec![0; n.div_ceil(64)])
+    }
+
+    fn set(&mut self, i: usize) {
+        self.0[i / 64] |= 1 << (i % 64);
+    }
+
+    /// Whether `i` is a member (false beyond the bound).
+    fn get(&self, i: usize) -> bool {
+        self.0.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 != 0)
+    }
+}
+
 /// The kept equations' residuals with their origins, moved out of the flat equation list
 /// (`kept` ascending, as alias elimination returns it): a clone would touch the two shared
 /// reference counts of each of hundreds of thousands of origins once more, for nothing.
@@ -107,23 +125,41 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
     drop(incidence);
     replacement.resize(flat.syms.len(), None);
     if !eliminated.solved.is_empty() {
-        // Dense by symbol: most columns are solved.
-        let mut map: Vec<Option<t2t_expr::ExprId>> = vec![None; flat.syms.len()];
-        for &(s, e) in &eliminated.solved {
-            map[s.0 as usize] = Some(e);
-        }
-        // The earlier replacements in symbol order, rewritten and written back in that order
-        // (no list of their symbols: millions of entries in a large model).
+        // The earlier replacements in symbol order (no list of their symbols: millions of
+        // entries in a large model), taken before the solved columns are written in.
         let roots: Vec<t2t_expr::ExprId> = replacement.iter().flatten().copied().collect();
-        let rewritten = flat
-            .arena
-            .substitute_many(&roots, &mut |s| map.get(s.0 as usize).copied().flatten());
-        drop(roots);
-        for (r, new) in replacement.iter_mut().flatten().zip(rewritten) {
-            *r = new;
-        }
+        // The solved columns' map is `replacement` restricted to them, a bit per symbol instead
+        // of a second dense table of expressions. `earlier_too` marks the solved symbols that
+        // had a replacement already (none in practice: solved columns are unknowns): they are
+        // among `roots`, and keep the solved expression.
+        let mut solved = SymBits::new(flat.syms.len());
+        let mut earlier_too = SymBits::new(flat.syms.len());
         for &(s, e) in &eliminated.solved {
-            replacement[s.0 as usize] = Some(e);
+            let i = s.0 as usize;
+            if !solved.get(i) && replacement[i].is_some() {
+                earlier_too.set(i);
+            }
+            solved.set(i);
+            replacement[i] = Some(e);
+        }
+        let rewritten = flat.arena.substitute_many(&roots, &mut |s| {
+            if solved.get(s.0 as usize) {
+                replacement[s.0 as usize]
+            } else {
+                None
+            }
+        });
+        drop(roots);
+        let mut rewritten = rewritten.into_iter();
+        for (i, r) in replacement.iter_mut().enumerate() {
+            let Some(r) = r else { continue };
+            if !solved.get(i) {
+                *r = rewritten
+                    .next()
+                    .expect("one rewritten replacement per earlier one");
+            } else if earlier_too.get(i) {
+                rewritten.next();
+            }
         }
     }
     stats.timings.push(("causalize", t.elapsed().as_secs_f64()));
