@@ -18,6 +18,7 @@ use rustc_hash::FxHashMap;
 
 use t2t_expr::{ExprId, Node, SymId};
 
+use crate::bits::Bits;
 use crate::error::{CompileError, EqRef};
 use crate::flat::{ConnectionAlias, FlatModel, Role};
 
@@ -94,47 +95,6 @@ impl SignedUnionFind {
             p = next;
         }
         (root, s)
-    }
-}
-
-/// A set of indices below a fixed bound, iterated in ascending order.
-struct Bits(Vec<u64>);
-
-impl Bits {
-    fn new(n: usize) -> Self {
-        Bits(vec![0; n.div_ceil(64)])
-    }
-
-    fn set(&mut self, i: usize) {
-        self.0[i / 64] |= 1 << (i % 64);
-    }
-
-    /// Whether `i` is a member (false beyond the bound).
-    fn contains(&self, i: usize) -> bool {
-        self.0.get(i / 64).is_some_and(|w| w & (1 << (i % 64)) != 0)
-    }
-
-    /// The smallest member at or above `from`.
-    fn next_from(&self, from: usize) -> Option<usize> {
-        let mut w = from / 64;
-        let mut word = *self.0.get(w)? & (!0u64 << (from % 64));
-        loop {
-            if word != 0 {
-                return Some(w * 64 + word.trailing_zeros() as usize);
-            }
-            w += 1;
-            word = *self.0.get(w)?;
-        }
-    }
-
-    /// The members, ascending.
-    fn ones(&self) -> impl Iterator<Item = usize> + '_ {
-        let mut next = 0;
-        std::iter::from_fn(move || {
-            let i = self.next_from(next)?;
-            next = i + 1;
-            Some(i)
-        })
     }
 }
 
@@ -771,30 +731,6 @@ pub fn eliminate_all(
 mod tests {
     use super::*;
     use t2t_domain::VarAttrs;
-
-    #[test]
-    fn bits_iterate_ascending_and_see_members_added_ahead() {
-        let mut b = Bits::new(200);
-        for i in [199, 0, 64, 63, 130] {
-            b.set(i);
-        }
-        assert_eq!(b.ones().collect::<Vec<_>>(), [0, 63, 64, 130, 199]);
-        assert_eq!(b.next_from(65), Some(130));
-        assert_eq!(b.next_from(200), None);
-        // As the derivative sweep uses it: a member set above the cursor is still visited.
-        let mut seen = Vec::new();
-        let mut next = 0;
-        while let Some(i) = b.next_from(next) {
-            seen.push(i);
-            if i == 63 {
-                b.set(100);
-            }
-            next = i + 1;
-        }
-        assert_eq!(seen, [0, 63, 64, 100, 130, 199]);
-        assert_eq!(Bits::new(0).next_from(0), None);
-        assert!(b.contains(100) && b.contains(0) && !b.contains(1) && !b.contains(1000));
-    }
 
     fn var(m: &mut FlatModel, name: &str) -> ExprId {
         let s = m.add_sym(name, Role::Variable, VarAttrs::new(""));

@@ -12,6 +12,7 @@
 
 pub mod alias;
 pub mod analyze;
+mod bits;
 pub mod codegen;
 mod connect;
 mod error;
@@ -33,23 +34,7 @@ use std::time::Instant;
 
 use t2t_expr::SymId;
 
-/// A set of symbol indices below a fixed bound, a bit each.
-struct SymBits(Vec<u64>);
-
-impl SymBits {
-    fn new(n: usize) -> Self {
-        SymBits(vec![0; n.div_ceil(64)])
-    }
-
-    fn set(&mut self, i: usize) {
-        self.0[i / 64] |= 1 << (i % 64);
-    }
-
-    /// Whether `i` is a member (false beyond the bound).
-    fn get(&self, i: usize) -> bool {
-        self.0.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 != 0)
-    }
-}
+use crate::bits::Bits;
 
 /// The kept equations' residuals with their origins, moved out of the flat equation list
 /// (`kept` ascending, as alias elimination returns it): a clone would touch the two shared
@@ -132,18 +117,18 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
         // of a second dense table of expressions. `earlier_too` marks the solved symbols that
         // had a replacement already (none in practice: solved columns are unknowns): they are
         // among `roots`, and keep the solved expression.
-        let mut solved = SymBits::new(flat.syms.len());
-        let mut earlier_too = SymBits::new(flat.syms.len());
+        let mut solved = Bits::new(flat.syms.len());
+        let mut earlier_too = Bits::new(flat.syms.len());
         for &(s, e) in &eliminated.solved {
             let i = s.0 as usize;
-            if !solved.get(i) && replacement[i].is_some() {
+            if !solved.contains(i) && replacement[i].is_some() {
                 earlier_too.set(i);
             }
             solved.set(i);
             replacement[i] = Some(e);
         }
         let rewritten = flat.arena.substitute_many(&roots, &mut |s| {
-            if solved.get(s.0 as usize) {
+            if solved.contains(s.0 as usize) {
                 replacement[s.0 as usize]
             } else {
                 None
@@ -153,11 +138,11 @@ pub fn compile_flat(mut flat: FlatModel) -> Result<CompiledModel, Vec<CompileErr
         let mut rewritten = rewritten.into_iter();
         for (i, r) in replacement.iter_mut().enumerate() {
             let Some(r) = r else { continue };
-            if !solved.get(i) {
+            if !solved.contains(i) {
                 *r = rewritten
                     .next()
                     .expect("one rewritten replacement per earlier one");
-            } else if earlier_too.get(i) {
+            } else if earlier_too.contains(i) {
                 rewritten.next();
             }
         }

@@ -1428,6 +1428,19 @@ mod tests {
         assert!(tape.program.n_instructions() * 10 <= want_prog.n_instructions() * 12);
     }
 
+    /// A program's outputs with one bank of slot values, no relations.
+    fn eval_on(p: &Program, bank: &[f64], time: f64) -> Vec<f64> {
+        let banks: [&[f64]; 1] = [bank];
+        let ctx = EvalContext {
+            banks: &banks,
+            time,
+            relations: None,
+        };
+        let mut out = vec![0.0; p.n_outputs()];
+        p.eval(&mut p.workspace(), &ctx, &mut out);
+        out
+    }
+
     /// The program a Jacobian is made of has no instruction that no output reads.
     fn assert_no_dead_code(p: &Program) {
         assert_eq!(
@@ -1500,18 +1513,7 @@ mod tests {
             let jac = prog.jacobian_rows(rows.clone(), &mut key);
             assert_eq!(jac.entries, want_entries, "rows {rows:?}");
             assert_no_dead_code(&jac.program);
-            let bank = [0.7, 1.3, 0.4, 2.0];
-            let banks: [&[f64]; 1] = [&bank];
-            let mut out = vec![0.0; jac.program.n_outputs()];
-            jac.program.eval(
-                &mut jac.program.workspace(),
-                &EvalContext {
-                    banks: &banks,
-                    time: 0.0,
-                    relations: None,
-                },
-                &mut out,
-            );
+            let out = eval_on(&jac.program, &[0.7, 1.3, 0.4, 2.0], 0.0);
             for (&(row, _), &got) in jac.entries.iter().zip(&out) {
                 // d max/dx = 1, d(sign + y)/dy = 1, d select/dx = 1, d g/dx = 3.
                 let want = [0.0, 1.0, 1.0, 1.0, 3.0][rows.start + row as usize];
@@ -1550,17 +1552,7 @@ mod tests {
                 .count()
         };
         let bank = [0.7, -1.3, 2.5];
-        let banks: [&[f64]; 1] = [&bank];
-        let ctx = EvalContext {
-            banks: &banks,
-            time: 0.0,
-            relations: None,
-        };
-        let eval = |p: &Program| {
-            let mut out = vec![0.0; p.n_outputs()];
-            p.eval(&mut p.workspace(), &ctx, &mut out);
-            out
-        };
+        let eval = |p: &Program| eval_on(p, &bank, 0.0);
         let (xv, yv, pv) = (bank[0], bank[1], bank[2]);
         // Rows nothing else reads: no `Neg` at all.
         let prog = Program::compile(&ar, &[n, d], &mut { slot }, &rel).unwrap();
@@ -1619,17 +1611,7 @@ mod tests {
         entries.extend(second.entries.iter().map(|&(r, k)| (r + h as u32, k)));
         assert_eq!(entries, whole.entries);
         let bank = [0.7, 1.3, 0.4, 2.0];
-        let banks: [&[f64]; 1] = [&bank];
-        let ctx = EvalContext {
-            banks: &banks,
-            time: 0.3,
-            relations: None,
-        };
-        let eval = |p: &Program| {
-            let mut out = vec![0.0; p.n_outputs()];
-            p.eval(&mut p.workspace(), &ctx, &mut out);
-            out
-        };
+        let eval = |p: &Program| eval_on(p, &bank, 0.3);
         let mut halves = eval(&first.program);
         halves.extend(eval(&second.program));
         let all = eval(&whole.program);
@@ -1667,19 +1649,7 @@ mod tests {
         assert_eq!(jac.entries, [(0, 0), (0, 1)]);
         assert_eq!(jac.program.n_instructions(), 5);
         let p = jac.program.reorder_outputs(&[1, 0]);
-        let mut ws = p.workspace();
-        let mut out = [0.0; 2];
-        let bank = [0.5, 3.0];
-        let banks: [&[f64]; 1] = [&bank];
-        p.eval(
-            &mut ws,
-            &EvalContext {
-                banks: &banks,
-                time: 0.0,
-                relations: None,
-            },
-            &mut out,
-        );
+        let out = eval_on(&p, &[0.5, 3.0], 0.0);
         assert_eq!(out, [0.5f64.sin(), 0.5f64.cos() * 3.0]);
     }
 }
