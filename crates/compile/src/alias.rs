@@ -130,15 +130,13 @@ fn prefer(m: &FlatModel, port_or_stream: &[bool], a: usize, b: usize) -> bool {
 /// 8 bytes per symbol of the model, written in full every round.
 #[derive(Default)]
 struct Bound {
-    bits: Vec<u64>,
+    bits: Bits,
     vals: FxHashMap<u32, ExprId>,
 }
 
 impl Bound {
     fn has(&self, i: usize) -> bool {
-        self.bits
-            .get(i / 64)
-            .is_some_and(|w| w >> (i % 64) & 1 != 0)
+        self.bits.contains(i)
     }
 
     fn get(&self, i: usize) -> Option<ExprId> {
@@ -150,10 +148,7 @@ impl Bound {
     }
 
     fn set(&mut self, i: usize, e: ExprId) {
-        if self.bits.len() <= i / 64 {
-            self.bits.resize(i / 64 + 1, 0);
-        }
-        self.bits[i / 64] |= 1 << (i % 64);
+        self.bits.set_growing(i);
         self.vals.insert(i as u32, e);
     }
 
@@ -161,7 +156,7 @@ impl Bound {
         if !self.has(i) {
             return None;
         }
-        self.bits[i / 64] &= !(1 << (i % 64));
+        self.bits.unset(i);
         self.vals.remove(&(i as u32))
     }
 }

@@ -2,7 +2,9 @@
 //! millions of indices, and a bit each keeps those marks out of the page-fault budget that a
 //! dense table of `Option`s or `bool`s would take.
 
-/// A set of indices below a fixed bound, iterated in ascending order.
+/// A set of indices below a bound, iterated in ascending order. [`Bits::new`] fixes the bound;
+/// [`Bits::set_growing`] raises it.
+#[derive(Default)]
 pub(crate) struct Bits(Vec<u64>);
 
 impl Bits {
@@ -12,6 +14,22 @@ impl Bits {
 
     pub(crate) fn set(&mut self, i: usize) {
         self.0[i / 64] |= 1 << (i % 64);
+    }
+
+    /// Adds `i`, raising the bound to it if needed (for a set whose bound grows as symbols are
+    /// created).
+    pub(crate) fn set_growing(&mut self, i: usize) {
+        if self.0.len() <= i / 64 {
+            self.0.resize(i / 64 + 1, 0);
+        }
+        self.set(i);
+    }
+
+    /// Removes `i` (nothing beyond the bound).
+    pub(crate) fn unset(&mut self, i: usize) {
+        if let Some(w) = self.0.get_mut(i / 64) {
+            *w &= !(1 << (i % 64));
+        }
     }
 
     /// Whether `i` is a member (false beyond the bound).
@@ -69,5 +87,19 @@ mod tests {
         assert_eq!(seen, [0, 63, 64, 100, 130, 199]);
         assert_eq!(Bits::new(0).next_from(0), None);
         assert!(b.contains(100) && b.contains(0) && !b.contains(1) && !b.contains(1000));
+        b.unset(100);
+        b.unset(5000);
+        assert!(!b.contains(100) && b.contains(130));
+    }
+
+    #[test]
+    fn a_growing_set_raises_its_bound() {
+        let mut b = Bits::default();
+        assert!(!b.contains(0) && b.next_from(0).is_none());
+        b.set_growing(300);
+        b.set_growing(2);
+        assert_eq!(b.ones().collect::<Vec<_>>(), [2, 300]);
+        b.unset(300);
+        assert_eq!(b.ones().collect::<Vec<_>>(), [2]);
     }
 }
